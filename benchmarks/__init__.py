@@ -1,0 +1,1 @@
+"""Benchmarks run by ``cornershot bench NAME``; figures are ratios against same-run baselines."""

@@ -1,0 +1,1 @@
+"""Planning: zone representation, ballistics, the qualitative rebound search, shot choice."""

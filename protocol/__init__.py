@@ -1,0 +1,1 @@
+"""The AIBirds TCP protocol: message codec, client, server and backends."""

@@ -1,0 +1,1 @@
+"""The offline game: Science Birds levels, pymunk physics, screenshots, a protocol backend."""
