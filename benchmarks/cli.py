@@ -21,7 +21,9 @@ BENCHMARKS: dict[str, str] = {
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    bench = subparsers.add_parser("bench", help="run a benchmark (protocol, btc, vision, sim, agent)")
+    bench = subparsers.add_parser(
+        "bench", help="run a benchmark (protocol, btc, vision, sim, agent)"
+    )
     inner = bench.add_subparsers(dest="benchmark", metavar="NAME", required=True)
     for name, module_name in BENCHMARKS.items():
         try:

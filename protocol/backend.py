@@ -40,7 +40,7 @@ class Shot:
 
     def __post_init__(self) -> None:
         if (self.fx is None) != (self.fy is None):
-            raise ValueError(f"fx and fy must both be set or both be None, got {self.fx}, {self.fy}")
+            raise ValueError(f"fx and fy must both be set or both None, got {self.fx}, {self.fy}")
         if self.t2 < 0 or self.t1 < 0:
             raise ValueError(f"times must be >= 0 ms, got t1={self.t1}, t2={self.t2}")
 

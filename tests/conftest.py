@@ -21,7 +21,8 @@ def shared_dir() -> Path:
     """The read-only shared data folder; tests using it skip where it is absent."""
     path = shared_path()
     if not path.is_dir():
-        pytest.skip(f"../shared is not present at {path} (a user's own clone); set CORNERSHOT_SHARED")
+        pytest.skip(f"../shared is not present at {path} (a user's own clone); "
+                    "set CORNERSHOT_SHARED to where it is")
     return path
 
 
