@@ -1,0 +1,142 @@
+"""What the agent has tried on which scene, and how it went: think harder, don't repeat misses.
+
+Levels replay identically after a restart (the simulator is deterministic, and the real game
+starts every attempt from the same scene), so a scene seen before is recognised by its
+:func:`scene_signature` (level and pig positions, matched within 6 px) and the agent:
+
+- replays a shot that made progress there before (a pig died, or the level was won);
+- when the quick plan is only the naive fallback, or it missed before, thinks once more with
+  the deep budget (the rebound search often needs more than the quick budget);
+- when that finds nothing either, tries the launch model's plain low and high arcs at each pig
+  (:mod:`agent.explore`: the path check may be stricter than the game), then the numeric fan
+  search (:mod:`agent.fan`), widest hitting run first, then a coarse-to-fine sweep of launch
+  angles (skipping angles within 1° of a miss);
+- never repeats a plan that missed on that scene: when every plan it has missed, it explores
+  with the official naive agent's random shot.
+
+Plans are compared by :func:`plan_key`: the drag and tap time the shot sends.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable
+from dataclasses import dataclass
+from typing import Any
+
+Signature = tuple[Hashable, ...]
+
+
+def scene_signature(level: int, scene: Any) -> Signature:
+    """``(level, pig centres)``: the pigs' centres in screen px (whole px), sorted.
+
+    Two signatures name the same scene when :meth:`ShotMemory.key` finds them within a few
+    pixels of each other (vision's pig centres jitter by a pixel or two between screenshots).
+
+    >>> from types import SimpleNamespace as NS
+    >>> scene_signature(3, NS(pigs=[NS(x=517.2, y=390.0), NS(x=301.0, y=88.4)]))
+    (3, ((301, 88), (517, 390)))
+    """
+    pigs = getattr(scene, "pigs", ()) or ()
+    return (level, tuple(sorted((int(round(p.x)), int(round(p.y))) for p in pigs)))
+
+
+def plan_key(plan: Any) -> tuple[int, int, int]:
+    """Identity of a shot: what is sent — the drag (dx, dy) px and the tap time (ms)."""
+    return (int(plan.dx), int(plan.dy), int(getattr(plan, "tap_ms", 0)))
+
+
+@dataclass
+class Tried:
+    """One plan used on one scene; ``outcome`` "hit", "miss" or None (not known yet)."""
+
+    plan: Any
+    kind: str  # "quick", "deep" or "explore"
+    outcome: str | None = None
+
+
+class ShotMemory:
+    """Per scene signature: the quick plan, the deep plan, and every plan's outcome."""
+
+    def __init__(self) -> None:
+        self._known: list[Signature] = []
+        self._quick: dict[Signature, Any] = {}
+        self._deep: dict[Signature, Any] = {}
+        self._ideas: dict[tuple[Signature, str], list[Any]] = {}
+        self._tried: dict[Signature, list[Tried]] = {}
+
+    def key(self, sig: Signature, tolerance_px: float = 6.0) -> Signature:
+        """The signature under which this scene is remembered: an earlier one of the same level
+        with the same number of pigs, each within ``tolerance_px``, else ``sig`` itself."""
+        level, pigs = sig
+        for known in self._known:
+            k_level, k_pigs = known
+            if k_level == level and len(k_pigs) == len(pigs) and all(
+                abs(a[0] - b[0]) <= tolerance_px and abs(a[1] - b[1]) <= tolerance_px
+                for a, b in zip(k_pigs, pigs)
+            ):
+                return known
+        self._known.append(sig)
+        return sig
+
+    # --- plans ------------------------------------------------------------------------------
+    def quick(self, sig: Signature) -> Any | None:
+        return self._quick.get(sig)
+
+    def set_quick(self, sig: Signature, plan: Any) -> None:
+        self._quick[sig] = plan
+
+    def deep_done(self, sig: Signature) -> bool:
+        return sig in self._deep
+
+    def deep(self, sig: Signature) -> Any | None:
+        return self._deep.get(sig)
+
+    def set_deep(self, sig: Signature, plan: Any) -> None:
+        self._deep[sig] = plan
+
+    def ideas_done(self, sig: Signature, name: str) -> bool:
+        """Whether the ``name`` ideas ("arc", "fan") were worked out for this scene."""
+        return (sig, name) in self._ideas
+
+    def ideas(self, sig: Signature, name: str) -> list[Any]:
+        return self._ideas.get((sig, name), [])
+
+    def set_ideas(self, sig: Signature, name: str, plans: list[Any]) -> None:
+        self._ideas[(sig, name)] = list(plans)
+
+    # --- outcomes ---------------------------------------------------------------------------
+    def used(self, sig: Signature, plan: Any, kind: str) -> Tried:
+        tried = Tried(plan, kind)
+        self._tried.setdefault(sig, []).append(tried)
+        return tried
+
+    def good(self, sig: Signature) -> Any | None:
+        """The latest plan that made progress on this scene, if any."""
+        for t in reversed(self._tried.get(sig, ())):
+            if t.outcome == "hit":
+                return t.plan
+        return None
+
+    def missed(self, sig: Signature, plan: Any) -> bool:
+        """Whether this plan (by :func:`plan_key`) missed on this scene before."""
+        key = plan_key(plan)
+        return any(
+            t.outcome == "miss" and plan_key(t.plan) == key for t in self._tried.get(sig, ())
+        )
+
+    def near_miss(self, sig: Signature, plan: Any, tolerance_deg: float = 1.0) -> bool:
+        """Whether a shot within ``tolerance_deg`` of this plan's launch angle missed here."""
+        angle = getattr(plan, "launch_angle_deg", None)
+        if angle is None:
+            return self.missed(sig, plan)
+        return any(
+            t.outcome == "miss"
+            and getattr(t.plan, "launch_angle_deg", None) is not None
+            and abs(float(t.plan.launch_angle_deg) - float(angle)) <= tolerance_deg
+            for t in self._tried.get(sig, ())
+        )
+
+    def choose(self, sig: Signature) -> tuple[Any, str] | None:
+        """Without thinking: a plan that hit here, else ``None`` (the caller must plan)."""
+        plan = self.good(sig)
+        return None if plan is None else (plan, "remembered")

@@ -1,0 +1,239 @@
+"""Numeric flight of a fan of launch angles over a per-pixel scene (the refinement stage's physics).
+
+The qualitative search (:mod:`planner.rebound`) tells *where* to look; this module tells
+*exactly which* launch angles of a neighbourhood reach the target under the same physical
+model: parabolic flight under gravity, a bounce that splits the velocity into its normal and
+tangential parts (restitution on the normal, friction on the tangential part, paper Section 3.4),
+and a SLIDE contact when the bounce would be too weak to leave the surface.
+
+Frames and units
+----------------
+* Positions are **image pixels** (x right, **y down**), floats; the physics runs in the same
+  pixels with **y up** (velocities ``vx, vy_up``), so a launch angle is in **degrees
+  counter-clockwise from +x, y up** (0° right, 90° up, −40° down-right).
+* Time is whatever unit makes ``velocity`` and ``gravity`` consistent (only v²/g matters for the
+  path). Each step advances every ray by at most ``step_px`` pixels of arc length.
+
+All rays of a fan are stepped together (numpy over angles, no per-ray Python loop).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from planner.zones import FLIGHT_FREE_TYPES, GROUND
+
+#: rows of ground appended below the image: "everything below the image is ground"
+GROUND_PAD = 24
+
+
+@dataclass(frozen=True, eq=False)
+class PixelScene:
+    """A per-pixel obstacle field for numeric flight, built once per representation.
+
+    ``solid`` (H+pad, W) bool: True where a point bird collides (any type but background,
+    sling and birds; the rows below the image are ground). ``normal`` (H+pad, W, 2) float32:
+    the outward unit normal in the **y-up** frame (n_x, n_y_up), from the smoothed obstacle
+    field, defined near every boundary. ``types`` (H+pad, W) uint8 type ids.
+    """
+
+    solid: np.ndarray
+    normal: np.ndarray
+    types: np.ndarray
+    height: int = field(default=0)
+    width: int = field(default=0)
+
+    def __post_init__(self) -> None:
+        if self.solid.ndim != 2 or self.normal.shape != (*self.solid.shape, 2):
+            raise ValueError(
+                f"expected solid (H,W) and normal (H,W,2), got {self.solid.shape} and "
+                f"{self.normal.shape}"
+            )
+
+    @classmethod
+    def from_representation(cls, representation: np.ndarray) -> PixelScene:
+        """Build from an (H, W, 3) uint8 representation (channel 0 type id)."""
+        if representation.ndim != 3 or representation.shape[2] < 1:
+            raise ValueError(f"expected an (H, W, 3) representation, got {representation.shape}")
+        types = representation[..., 0].astype(np.uint8)
+        h, w = types.shape
+        pad = np.full((GROUND_PAD, w), GROUND, np.uint8)
+        types = np.vstack([types, pad])
+        solid = ~np.isin(types, FLIGHT_FREE_TYPES)
+        # Outward normal = minus the gradient of a smoothed solid field; y-up flips the row axis.
+        field_ = cv2.GaussianBlur(solid.astype(np.float32), (0, 0), 1.5,
+                                  borderType=cv2.BORDER_REPLICATE)
+        gy, gx = np.gradient(field_)
+        nx, ny_up = -gx, gy
+        norm = np.hypot(nx, ny_up)
+        ok = norm > 1e-6
+        normal = np.zeros((*types.shape, 2), np.float32)
+        normal[..., 0] = np.where(ok, nx / np.where(ok, norm, 1), 0.0)
+        normal[..., 1] = np.where(ok, ny_up / np.where(ok, norm, 1), 1.0)
+        return cls(solid=solid, normal=normal, types=types, height=h, width=w)
+
+
+@dataclass(frozen=True)
+class FanResult:
+    """Outcome of :func:`fly_fan` for ``n`` launch angles.
+
+    ``hit`` (n,) bool: the ray touched the target. ``bounces`` (n,) int: rebounds before that.
+    ``hit_speed`` (n,) float: speed when it touched the target (0 if it did not).
+    ``turn_points`` list of n lists of (x, y) image px where the ray bounced (or started sliding).
+    """
+
+    angles_deg: np.ndarray
+    hit: np.ndarray
+    bounces: np.ndarray
+    turn_points: list[list[tuple[float, float]]]
+    path: np.ndarray | None = None
+    hit_speed: np.ndarray | None = None
+
+
+def fly_fan(
+    scene: PixelScene,
+    origin: tuple[float, float],
+    angles_deg: np.ndarray,
+    velocity: float,
+    gravity: float,
+    restitution: float,
+    friction: float,
+    target_mask: np.ndarray,
+    *,
+    step_px: float = 2.0,
+    max_bounces: int = 8,
+    slide_hop_px: float = 1.5,
+    min_speed_frac: float = 0.02,
+    record_turns: bool = False,
+    record_path: bool = False,
+    max_path_px: float = 5000.0,
+    max_contacts: int = 600,
+) -> FanResult:
+    """Fly every launch angle of ``angles_deg`` (degrees CCW from +x, y up) from ``origin``.
+
+    ``origin`` is in image px (y down). ``target_mask`` (H+pad, W) bool marks the target's
+    pixels: a ray that enters one has hit. A ray dies when it leaves the image left or right,
+    after ``max_bounces`` rebounds, or when its speed drops below ``min_speed_frac·velocity``.
+    Above the image is free air (the game lets birds leave the top of the screen).
+
+    The contact model (y-up, n the outward unit normal at the contact pixel, v = u + w with
+    u = (v·n)n the normal and w the tangential part): BOUNCE v' = friction·w − restitution·u
+    when the rebound would lift the bird more than ``slide_hop_px``; otherwise SLIDE: the normal
+    part is removed and Coulomb friction takes friction·|u| off the tangential speed, so a bird
+    glides down a slope steeper than atan(friction) and comes to rest on a flatter one.
+    """
+    angles = np.asarray(angles_deg, dtype=np.float64).ravel()
+    n = angles.size
+    rad = np.deg2rad(angles)
+    x = np.full(n, float(origin[0]))
+    y = np.full(n, float(origin[1]))
+    vx = velocity * np.cos(rad)
+    vy = velocity * np.sin(rad)
+    alive = np.ones(n, bool)
+    hit = np.zeros(n, bool)
+    hit_speed = np.zeros(n)
+    contacts = np.zeros(n, np.int32)
+    bounces = np.zeros(n, np.int32)
+    turns: list[list[tuple[float, float]]] = [[] for _ in range(n)]
+    hgt, wid = scene.solid.shape
+    slide_speed = np.sqrt(2.0 * gravity * slide_hop_px)
+    min_speed = min_speed_frac * velocity
+    idx = np.arange(n)
+    path: list[tuple[float, float]] = []
+    # Worst case arc length: a few screen widths.
+    for _ in range(int(max_path_px / step_px)):
+        if idx.size == 0:
+            break
+        if record_path and idx[0] == 0:
+            path.append((float(x[0]), float(y[0])))
+        xi, yi, vxi, vyi = x[idx], y[idx], vx[idx], vy[idx]
+        speed = np.hypot(vxi, vyi)
+        dt = step_px / np.maximum(speed, 1e-9)
+        nx_ = xi + vxi * dt
+        ny_ = yi - (vyi * dt - 0.5 * gravity * dt * dt)
+        nvy = vyi - gravity * dt
+        px = np.rint(nx_).astype(np.int64)
+        py = np.rint(ny_).astype(np.int64)
+        out = (px < 0) | (px >= wid)
+        above = py < 0
+        pyc = np.clip(py, 0, hgt - 1)
+        pxc = np.clip(px, 0, wid - 1)
+        inside = ~out & ~above
+        is_target = inside & target_mask[pyc, pxc]
+        is_solid = inside & scene.solid[pyc, pxc] & ~is_target
+        free = ~out & ~is_target & ~is_solid
+        # free rays advance
+        x[idx[free]] = nx_[free]
+        y[idx[free]] = ny_[free]
+        vx[idx[free]] = vxi[free]
+        vy[idx[free]] = nvy[free]
+        hit[idx[is_target]] = True
+        hit_speed[idx[is_target]] = speed[is_target]
+        dead = out | is_target
+        if np.any(is_solid):
+            k = np.nonzero(is_solid)[0]
+            nrm = scene.normal[pyc[k], pxc[k]]
+            nxk, nyk = nrm[:, 0].astype(np.float64), nrm[:, 1].astype(np.float64)
+            ux = vxi[k]
+            uy = vyi[k]
+            vn = ux * nxk + uy * nyk
+            # A ray entering a solid pixel while the smoothed normal says it moves away hit a
+            # corner: use the direction from that pixel back to the ray as the normal.
+            away = vn >= 0
+            if away.any():
+                cx, cy = xi[k] - pxc[k], -(yi[k] - pyc[k])
+                cl = np.hypot(cx, cy)
+                cl = np.where(cl > 1e-9, cl, 1.0)
+                nxk = np.where(away, cx / cl, nxk)
+                nyk = np.where(away, cy / cl, nyk)
+                vn = ux * nxk + uy * nyk
+            into = vn < 0
+            tx, ty = ux - vn * nxk, uy - vn * nyk
+            rebound = -restitution * vn
+            bounce = into & (rebound > slide_speed)
+            slide = into & ~bounce
+            nvx = np.where(bounce, friction * tx + rebound * nxk, 0.0)
+            nvy2 = np.where(bounce, friction * ty + rebound * nyk, 0.0)
+            tspeed = np.hypot(tx, ty)
+            keep = np.clip(1.0 - friction * np.abs(vn) / np.maximum(tspeed, 1e-9), 0.0, 1.0)
+            nvx = np.where(slide, tx * keep, nvx)
+            nvy2 = np.where(slide, ty * keep, nvy2)
+            dead[k[~into]] = True  # still not moving into it: a degenerate contact
+            g = idx[k]
+            vx[g] = nvx
+            vy[g] = nvy2
+            # lift the ray half a pixel off the surface so that a slide makes progress
+            lx, ly = x[g] + 0.5 * nxk, y[g] - 0.5 * nyk
+            lpx = np.clip(np.rint(lx).astype(np.int64), 0, wid - 1)
+            lpy = np.clip(np.rint(ly).astype(np.int64), 0, hgt - 1)
+            free_lift = ~scene.solid[lpy, lpx] | (ly < 0)
+            x[g] = np.where(free_lift, lx, x[g])
+            y[g] = np.where(free_lift, ly, y[g])
+            contacts[g] += 1
+            dead[k[contacts[g] > max_contacts]] = True
+            bounces[g[bounce]] += 1
+            if record_turns:
+                for j in g[bounce]:
+                    turns[j].append((float(x[j]), float(y[j])))
+            too_many = bounces[g] > max_bounces
+            dead[k[too_many]] = True
+        slow = np.hypot(vx[idx], vy[idx]) < min_speed
+        dead |= slow
+        alive[idx[dead]] = False
+        idx = idx[~dead]
+    return FanResult(angles_deg=angles, hit=hit, bounces=bounces, turn_points=turns,
+                     path=np.array(path, np.float64).reshape(-1, 2) if record_path else None,
+                     hit_speed=hit_speed)
+
+
+def step_path(scene: PixelScene, origin: tuple[float, float], angle_deg: float, velocity: float,
+              gravity: float, restitution: float, friction: float, target_mask: np.ndarray,
+              max_points: int = 4000) -> np.ndarray:
+    """(N, 2) int32 image px (y down) of the numeric flight of one launch angle."""
+    res = fly_fan(scene, origin, np.array([angle_deg]), velocity, gravity, restitution,
+                  friction, target_mask, record_path=True)
+    pts = np.rint(res.path[:max_points]).astype(np.int32)
+    return pts

@@ -1,0 +1,237 @@
+"""Is a direct shot free? The model's parabola checked against the representation's solid pixels.
+
+A **direct** shot flies the launch model's drag-free parabola (:class:`planner.trajectory.Flight`)
+from the reference point to the target. This module walks that parabola over the representation
+image ((H, W, 3) uint8, channel 0 the BTC type id, screen px, y down) and reports what it crosses
+before it arrives.
+
+What counts as passable (the bird breaks through it), per bird: each material has an allowance,
+in units of the scene scale ``s`` (px per model unit, ~90 px on a zoomed-out Chrome screen), and
+crossing ``L`` px of it uses ``L / (allowance · s)`` of the bird's energy; the path is free when the
+energy used stays at most 1. Defaults (:data:`PENETRATION`): ice 0.35·s (about two ice blocks),
+thin wood 0.10·s (a plank, ~9 px), stone never — blue is better in ice, yellow in wood, black also
+gets through a little stone. **Hills, the ground (and everything below the image) and TNT always
+block** (TNT stops the bird and explodes; it is a target of its own). Background, the sling, birds
+and pigs are free (a pig on the way dies too). Above the image is free air; leaving the image left
+or right ends the check as "free" (the game scrolls; nothing is known there).
+
+The bird's radius: the centre line decides what is crossed; two side lines ``clearance_px`` away
+(perpendicular to the flight) make the blockers that are never passable for this bird (hill,
+ground, TNT, and stone unless the bird breaks stone) block when grazed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from planner.trajectory import Flight
+
+BACKGROUND, GROUND, HILL, SLING, PIG, ICE, WOOD, STONE, TNT = 0, 1, 2, 3, 9, 10, 11, 12, 18
+_FREE = (BACKGROUND, SLING, 4, 5, 6, 7, 8, PIG)
+_HARD = (GROUND, HILL, TNT)
+MATERIAL_IDS = {"ice": ICE, "wood": WOOD, "stone": STONE}
+TYPE_NAMES = {0: "background", 1: "ground", 2: "hill", 3: "sling", 9: "pig", 10: "ice",
+              11: "wood", 12: "stone", 18: "tnt"}
+#: Obstruction weights per crossed pixel for ranking how exposed a target is (hard = 50).
+EXPOSURE_WEIGHTS = {ICE: 1.0, WOOD: 2.0, STONE: 4.0, TNT: 4.0, HILL: 50.0, GROUND: 50.0}
+
+
+@dataclass(frozen=True)
+class Penetration:
+    """How much of each material a bird flies through: allowance in units of the scene scale.
+
+    An allowance of 0 means the material always blocks.
+    """
+
+    ice: float = 0.35
+    wood: float = 0.10
+    stone: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("ice", "wood", "stone"):
+            value = getattr(self, name)
+            if not (value >= 0 and math.isfinite(value)):
+                raise ValueError(f"expected a finite allowance >= 0 for {name}, got {value}")
+
+    def allowance(self, type_id: int) -> float:
+        """Allowance (scale units) for a type id; 0 for anything that is not a breakable block."""
+        return {ICE: self.ice, WOOD: self.wood, STONE: self.stone}.get(int(type_id), 0.0)
+
+
+#: Per bird type (the red bird's values for unknown birds).
+PENETRATION: dict[str, Penetration] = {
+    "red": Penetration(),
+    "blue": Penetration(ice=0.6, wood=0.05),
+    "yellow": Penetration(ice=0.35, wood=0.3),
+    "black": Penetration(ice=0.5, wood=0.3, stone=0.15),
+    "white": Penetration(ice=0.35, wood=0.1),
+}
+
+
+def penetration_for(bird: str | None) -> Penetration:
+    """The :class:`Penetration` of a bird type (red for None or unknown).
+
+    >>> penetration_for("yellow").wood
+    0.3
+    """
+    return PENETRATION.get((bird or "red").lower(), PENETRATION["red"])
+
+
+@dataclass(frozen=True)
+class PathCheck:
+    """Outcome of :func:`check_direct_path`.
+
+    ``free``: the bird arrives at the target. ``blocked_at``: screen px (x, y) of the first
+    blocking pixel, or None. ``blocker``: its type name, or None. ``energy``: breakable material
+    used (≤ 1 when free; inf when a hard blocker was met). ``crossed``: px of each type name
+    crossed before arriving (or before the check stopped). ``exposure``: weighted obstruction
+    along the whole path to the target (see :data:`EXPOSURE_WEIGHTS`), to rank targets;
+    ``terrain_px``: hill and ground px on that whole path (> 0: the target is behind terrain).
+    """
+
+    free: bool
+    blocked_at: tuple[int, int] | None
+    blocker: str | None
+    energy: float
+    crossed: dict[str, int] = field(default_factory=dict)
+    exposure: float = 0.0
+    terrain_px: int = 0
+
+    def describe(self) -> str:
+        """A short human-readable reason, e.g. ``"free (crossed ice 12 px)"``."""
+        crossed = ", ".join(f"{k} {v} px" for k, v in sorted(self.crossed.items()))
+        if self.free:
+            return "free" + (f" (crossed {crossed})" if crossed else "")
+        where = f" at {self.blocked_at}" if self.blocked_at else ""
+        return f"blocked by {self.blocker}{where}"
+
+
+def _sample_path(flight: Flight, target_x: float, max_step_px: float = 0.7) -> np.ndarray:
+    """(n, 2) float screen points of the flight from its origin to ``target_x``, ≤ ~1 px apart."""
+    x0 = flight.origin[0]
+    span = target_x - x0
+    if span <= 0:
+        return np.asarray([flight.origin], dtype=np.float64)
+    coarse = np.linspace(x0, target_x, 64)
+    slope = np.abs(np.diff(np.asarray(flight.y_at(coarse)))) / max(span / 63, 1e-9)
+    step = max_step_px / max(1.0, float(np.max(slope)) if slope.size else 1.0)
+    xs = np.arange(x0, target_x + step, step)
+    return np.stack([xs, np.asarray(flight.y_at(xs), dtype=np.float64)], axis=1)
+
+
+def _types_at(types: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Type id at each point (ground below the image, background above) and an in-x-range mask."""
+    h, w = types.shape
+    px = np.floor(pts[:, 0]).astype(np.int64)
+    py = np.floor(pts[:, 1]).astype(np.int64)
+    in_x = (px >= 0) & (px < w)
+    out = np.full(len(pts), BACKGROUND, np.int64)
+    ok = in_x & (py >= 0) & (py < h)
+    out[ok] = types[py[ok], px[ok]]
+    out[in_x & (py >= h)] = GROUND
+    return out, in_x
+
+
+def check_direct_path(
+    representation: np.ndarray,
+    flight: Flight,
+    target: Sequence[float],
+    *,
+    scale: float,
+    arrive_px: float = 6.0,
+    penetration: Penetration | None = None,
+    clearance_px: float | None = None,
+    target_type: int | None = PIG,
+    ignore_box: Sequence[int] | None = None,
+) -> PathCheck:
+    """Walk ``flight`` (screen px) towards ``target`` (x, y) over ``representation``.
+
+    The walk ends ``arrive_px`` from the target point, or on the first pixel of the target
+    object (``target_type``, e.g. 9 for the pig, 18 for TNT) within ``arrive_px + 0.5·scale`` of
+    it — the bird hits the target's side before its centre. ``scale`` is the scene scale (px per
+    model unit) that the allowances are measured in; ``clearance_px`` defaults to 0.03·scale.
+    ``ignore_box`` (x, y, w, h) px: a region treated as free, e.g. the sling box (the bird leaves
+    from inside it; a sling arm or its platform misread as terrain must not block the shot).
+    """
+    rep = np.asarray(representation)
+    if rep.ndim != 3 or rep.shape[2] < 1:
+        raise ValueError(f"expected an (H, W, 3) representation, got shape {rep.shape}")
+    types = rep[..., 0]
+    if ignore_box is not None:
+        bx, by, bw, bh = (int(v) for v in ignore_box)
+        types = types.copy()
+        types[max(0, by): max(0, by + bh), max(0, bx): max(0, bx + bw)] = BACKGROUND
+    pen = penetration or Penetration()
+    clearance = 0.03 * scale if clearance_px is None else clearance_px
+    tx, ty = float(target[0]), float(target[1])
+    pts = _sample_path(flight, tx)
+    dist = np.hypot(pts[:, 0] - tx, pts[:, 1] - ty)
+    centre, in_x = _types_at(types, pts)
+    near_target = dist <= arrive_px
+    if target_type is not None:
+        near_target |= (centre == target_type) & (dist <= arrive_px + 0.5 * scale)
+    arrive = int(np.argmax(near_target)) if near_target.any() else len(pts)
+    # side lines: perpendicular offsets of ±clearance
+    d = np.gradient(pts, axis=0)
+    norm = np.hypot(d[:, 0], d[:, 1])
+    norm[norm == 0] = 1.0
+    perp = np.stack([-d[:, 1] / norm, d[:, 0] / norm], axis=1)
+    hard_types = tuple(
+        t for t in _HARD + tuple(m for m in (ICE, WOOD, STONE) if pen.allowance(m) <= 0)
+        if t != target_type
+    )
+    side_hard = np.zeros(len(pts), bool)
+    if clearance > 0:
+        for sign in (-1.0, 1.0):
+            side, _ = _types_at(types, pts + sign * clearance * perp)
+            side_hard |= np.isin(side, hard_types)
+    # pixels left/right of the image are unknown: the check ends there as free
+    off = ~in_x
+    stop = arrive
+    if off[:arrive].any():
+        stop = int(np.argmax(off[:arrive]))
+    # dedupe consecutive samples in one pixel so crossed lengths are in px
+    cells = np.floor(pts).astype(np.int64)
+    new_cell = np.ones(len(pts), bool)
+    new_cell[1:] = np.any(cells[1:] != cells[:-1], axis=1)
+    hard = np.isin(centre, hard_types) | side_hard
+    allow = np.zeros(len(pts))
+    for tid in (ICE, WOOD, STONE):
+        allow[centre == tid] = pen.allowance(tid)
+    breakable = np.isin(centre, (ICE, WOOD, STONE)) & (allow > 0) & ~side_hard
+    blocks_now = hard
+    cost = np.where(breakable & new_cell, 1.0 / np.maximum(allow * scale, 1e-9), 0.0)
+    energy = np.cumsum(cost)
+    over = energy > 1.0
+    fail = (blocks_now | over)[:stop]
+    # exposure: weighted obstruction along the whole walk to the target (ignores allowances)
+    weights = np.zeros(len(pts))
+    for tid, wgt in EXPOSURE_WEIGHTS.items():
+        weights[(centre == tid) & new_cell] = wgt
+    exposure = float(weights[:arrive].sum())
+    terrain_px = int(np.sum(np.isin(centre[:arrive], (HILL, GROUND)) & new_cell[:arrive]))
+    end = int(np.argmax(fail)) if fail.any() else stop
+    crossed: dict[str, int] = {}
+    seg = centre[:end][new_cell[:end]]
+    for tid in np.unique(seg):
+        if int(tid) in (ICE, WOOD, STONE, TNT, HILL, GROUND):
+            crossed[TYPE_NAMES[int(tid)]] = int(np.sum(seg == tid))
+    if fail.any():
+        tid = int(centre[end])
+        if side_hard[end] and tid not in hard_types:
+            # grazed on a side line: report what is there
+            for sign in (-1.0, 1.0):
+                side, _ = _types_at(types, pts[end : end + 1] + sign * clearance * perp[end])
+                if int(side[0]) in hard_types:
+                    tid = int(side[0])
+                    break
+        name = TYPE_NAMES.get(tid, str(tid))
+        energy_used = math.inf if blocks_now[end] else float(energy[end])
+        return PathCheck(False, (int(pts[end, 0]), int(pts[end, 1])), name, energy_used, crossed,
+                         exposure, terrain_px)
+    used = float(energy[stop - 1]) if stop > 0 else 0.0
+    return PathCheck(True, None, None, used, crossed, exposure, terrain_px)

@@ -1,0 +1,145 @@
+"""Numeric refinement of qualitative launch intervals (the stage after the search).
+
+The qualitative search (:mod:`planner.rebound`) over-approximates: its intervals say where
+rebound paths exist, not exactly which angles work. Here a dense fan of launch angles (a lattice
+of ``step_deg``, anchored at 0° so the samples never depend on the scene's position) is flown
+numerically (:func:`planner.flight.fly_fan`, the same bounce model on the pixel grid) over every
+qualitative interval widened by ``margin_deg``; the angles that really reach the target are kept,
+and a neighbourhood whose hits touch its border is widened until they stop (so an interval the
+search cut too short is recovered). Angles: degrees CCW from +x, y up; positions image px.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import cv2
+import numpy as np
+
+from planner.flight import PixelScene, fly_fan
+
+#: how far around a qualitative interval the fan is flown, and how far it grows per round (deg)
+MARGIN_DEG = 2.0
+
+
+def target_mask(scene: PixelScene, target: tuple[float, float], target_type: int,
+                dilate_px: int = 2) -> np.ndarray:
+    """(H+pad, W) bool: the pixels of the object of ``target_type`` at (or nearest to, within
+    12 px) the target point, grown by ``dilate_px`` (the bird is not a point); a disc of
+    radius 5 px if there is no such object."""
+    h, w = scene.types.shape
+    tx, ty = int(round(target[0])), int(round(target[1]))
+    same = (scene.types == target_type).astype(np.uint8)
+    n, labels = cv2.connectedComponents(same, connectivity=8)
+    mask = np.zeros((h, w), bool)
+    y0, y1 = max(ty - 12, 0), min(ty + 13, h)
+    x0, x1 = max(tx - 12, 0), min(tx + 13, w)
+    win = labels[y0:y1, x0:x1]
+    if n > 1 and (win > 0).any():
+        yy, xx = np.nonzero(win)
+        d = (yy + y0 - ty) ** 2 + (xx + x0 - tx) ** 2
+        k = int(np.argmin(d))
+        mask = labels == win[yy[k], xx[k]]
+    else:
+        yy, xx = np.ogrid[:h, :w]
+        mask = (xx - tx) ** 2 + (yy - ty) ** 2 <= 25
+    if dilate_px > 0:
+        k = 2 * dilate_px + 1
+        mask = cv2.dilate(mask.astype(np.uint8), np.ones((k, k), np.uint8)) > 0
+    return mask
+
+
+def runs_to_intervals(angles: np.ndarray, hit: np.ndarray, step: float,
+                      gap_deg: float) -> list[tuple[float, float]]:
+    """Intervals covered by the hitting samples of a sorted lattice (each sample stands for
+    ±step/2), merging runs at most ``gap_deg`` apart.
+
+    >>> runs_to_intervals(np.array([0.0, 0.1, 0.2, 0.3, 0.4]),
+    ...                   np.array([True, True, False, True, False]), 0.1, 0.0)
+    [(-0.05, 0.15), (0.25, 0.35)]
+    """
+    out: list[list[float]] = []
+    for a, h in zip(angles.tolist(), hit.tolist()):
+        if not h:
+            continue
+        lo, hi = a - step / 2, a + step / 2
+        if out and lo <= out[-1][1] + gap_deg + 1e-9:
+            out[-1][1] = hi
+        else:
+            out.append([lo, hi])
+    return [(round(a, 6), round(b, 6)) for a, b in out]
+
+
+def refine_intervals(
+    representation: np.ndarray,
+    origin: tuple[float, float],
+    target: tuple[float, float],
+    velocity: float,
+    gravity: float,
+    restitution: float,
+    friction: float,
+    target_type: int,
+    candidates: list[tuple[float, float]],
+    *,
+    step_deg: float = 0.05,
+    margin_deg: float = MARGIN_DEG,
+    gap_deg: float = 0.15,
+    max_grow: int = 6,
+    deadline: float | None = None,
+    scene: PixelScene | None = None,
+) -> list[tuple[float, float]]:
+    """Launch intervals inside (widened) ``candidates`` whose numeric flight hits the target."""
+    scene = scene or PixelScene.from_representation(representation)
+    mask = target_mask(scene, target, target_type)
+    inv = 1.0 / step_deg
+    todo: set[int] = set()
+    for lo, hi in candidates:
+        a = max(math.floor((lo - margin_deg) * inv), math.ceil(-89.0 * inv))
+        b = min(math.ceil((hi + margin_deg) * inv), math.floor(89.0 * inv))
+        todo.update(range(a, b + 1))
+    done: dict[int, bool] = {}
+    for _ in range(max_grow + 1):
+        ks = np.array(sorted(k for k in todo if k not in done), np.int64)
+        if ks.size == 0:
+            break
+        res = fly_fan(scene, origin, ks * step_deg, velocity, gravity, restitution, friction,
+                      mask)
+        done.update(zip(ks.tolist(), res.hit.tolist()))
+        todo = set()
+        # grow where a hit sits at the border of what has been flown
+        grow = int(round(margin_deg * inv))
+        lo_k, hi_k = math.ceil(-89.0 * inv), math.floor(89.0 * inv)
+        for k, h in done.items():
+            if not h:
+                continue
+            for nb in (k - 1, k + 1):
+                if nb not in done and lo_k <= nb <= hi_k:
+                    rng = range(nb, nb + grow) if nb > k else range(nb - grow + 1, nb + 1)
+                    todo.update(j for j in rng if lo_k <= j <= hi_k)
+        if deadline is not None and time.monotonic() > deadline:
+            break
+    ks = np.array(sorted(done), np.int64)
+    hits = np.array([done[k] for k in ks.tolist()], bool)
+    return runs_to_intervals(ks * step_deg, hits, step_deg, gap_deg)
+
+
+def refine_solutions(representation, origin, target, velocity, gravity, restitution, friction,
+                     target_type, solutions, *, deadline=None, **kw):
+    """Refine every solution's interval; returns (merged refined intervals, solutions with
+    their ``refined`` sub-intervals filled in)."""
+    from dataclasses import replace
+
+    from planner.rebound import merge_intervals
+
+    margin = kw.get("margin_deg", MARGIN_DEG)
+    cands = list(merge_intervals([s.interval for s in solutions], gap=2 * margin))
+    refined = refine_intervals(representation, origin, target, velocity, gravity, restitution,
+                               friction, target_type, cands, deadline=deadline, **kw)
+    merged = merge_intervals(refined)
+    out = []
+    for s in solutions:
+        lo, hi = s.interval
+        near = tuple(iv for iv in merged if iv[1] >= lo - margin and iv[0] <= hi + margin)
+        out.append(replace(s, refined=near))
+    return merged, out

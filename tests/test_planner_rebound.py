@@ -1,0 +1,243 @@
+"""Zone reduction, the plan_rebounds contract, determinism, translation invariance, the CLI
+and a regression on the authors' BTC scenes (skipped where ../shared is absent)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from test_planner_rules import ORIGIN, SCENES, G, V, build_scene  # noqa: E402
+
+from planner.rebound import PlanError, PlanResult, SearchParams, plan_rebounds  # noqa: E402
+from planner.zones import (  # noqa: E402
+    GROUND,
+    HILL,
+    PIG,
+    RepresentationError,
+    ZoneGrid,
+    check_representation,
+    load_representation,
+)
+
+
+def overlap(a, b) -> float:
+    return sum(max(0.0, min(y, d) - max(x, c)) for x, y in a for c, d in b)
+
+
+def length(a) -> float:
+    return sum(y - x for x, y in a)
+
+
+# ------------------------------------------------------------------ zones
+def test_zone_grid_types_solidity_and_normals():
+    rep = np.zeros((8, 12, 3), np.uint8)
+    rep[0:4, 0:4, 0] = HILL          # zone (0, 0) fully hill
+    rep[4:8, 4:5, 0] = PIG           # zone (1, 1): 4 of 16 pixels pig -> solid at 0.25
+    rep[0:1, 8:9, 0] = HILL          # zone (0, 2): 1 of 16 -> free
+    rep[3, 0:4] = (HILL, 127, 0)     # the hill's bottom row faces down... stored as "up"
+    rep[3, 0:2, 2] = 254             # two pixels (0, +127) image = down
+    g = ZoneGrid(rep, 4, solid_fraction=0.25)
+    assert g.shape == (3, 3)  # one extra row of ground below the image
+    assert g.solid[0, 0] and g.types[0, 0] == HILL
+    assert g.solid[1, 1] and g.types[1, 1] == PIG
+    assert not g.solid[0, 2] and g.types[0, 2] == 0
+    assert g.solid[2].all() and (g.types[2] == GROUND).all()
+    # mean of 2 × down (0, −127 y-up) and 2 × up (0, +127) -> no net normal; ground faces up
+    assert np.allclose(g.normal[0, 0], 0.0)
+    assert np.allclose(g.normal[2, 1], (0.0, 1.0))
+    assert g.contains_type(PIG)[1, 1] and not g.contains_type(PIG)[0, 0]
+
+
+def test_zone_grid_anchor_is_a_zone_corner():
+    rep = np.zeros((30, 40, 3), np.uint8)
+    g = ZoneGrid(rep, 8, anchor=(13, 21))
+    assert (g.x0, g.y0) == (-3, -3)
+    assert g.corner(*g.zone_of(13, 21)) == (13.0, 21.0)
+
+
+def test_bad_representations_raise_clear_errors(tmp_path):
+    with pytest.raises(RepresentationError, match="expected an"):
+        check_representation(np.zeros((4, 4), np.uint8))
+    with pytest.raises(RepresentationError, match="uint8"):
+        check_representation(np.zeros((4, 4, 3), np.float32))
+    with pytest.raises(RepresentationError, match="no representation"):
+        load_representation(tmp_path / "missing.png")
+
+
+def test_plan_rejects_bad_input():
+    rep, _ = build_scene(*SCENES["wall"])
+    with pytest.raises(PlanError, match="origin"):
+        plan_rebounds(rep, (-5, 10), (262, 224), V)
+    with pytest.raises(PlanError, match="velocity"):
+        plan_rebounds(rep, ORIGIN, (262, 224), 0.0)
+
+
+# ------------------------------------------------------------------ contract, determinism
+@pytest.fixture(scope="module")
+def wall_plan():
+    polys, pig = SCENES["wall"]
+    rep, _ = build_scene(polys, pig)
+    return rep, pig, plan_rebounds(rep, ORIGIN, pig, V, G, edge=8, max_expansions=8000)
+
+
+def test_plan_result_contract(wall_plan):
+    rep, pig, res = wall_plan
+    assert isinstance(res, PlanResult)
+    assert res.intervals and all(lo < hi for lo, hi in res.intervals)
+    assert list(res.intervals) == sorted(res.intervals)
+    assert all(a[1] < b[0] for a, b in zip(res.intervals, res.intervals[1:]))  # merged
+    assert res.solutions and res.expansions <= 8000 and res.seconds > 0
+    s = res.solutions[0]
+    assert s.expansions == res.first_solution_expansions
+    assert s.turn_points and all(0 <= x < rep.shape[1] for x, _ in s.turn_points)
+    js = res.to_json()
+    assert set(js) == {"intervals", "solutions", "expansions", "seconds"}
+    assert set(js["solutions"][0]) == {"interval", "turn_points", "expansions"}
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        res.expansions = 3  # frozen
+
+
+def test_deterministic(wall_plan):
+    rep, pig, res = wall_plan
+    again = plan_rebounds(rep.copy(), ORIGIN, pig, V, G, edge=8, max_expansions=8000)
+    assert again.intervals == res.intervals
+    assert again.qualitative_intervals == res.qualitative_intervals
+    assert [(s.interval, s.turn_points, s.expansions) for s in again.solutions] == \
+        [(s.interval, s.turn_points, s.expansions) for s in res.solutions]
+
+
+def test_deadline_stops_the_search(wall_plan):
+    rep, pig, _ = wall_plan
+    res = plan_rebounds(rep, ORIGIN, pig, V, G, max_expansions=50000, deadline=0.0,
+                        refine=False)
+    assert res.expansions == 0 and res.intervals == ()
+
+
+def shift(rep: np.ndarray, dx: int, dy: int) -> np.ndarray:
+    """Translate the scene content by (dx, dy) px; uncovered rows/columns repeat the border
+    (the ground row at the bottom, background elsewhere)."""
+    out = np.roll(rep, (dy, dx), axis=(0, 1))
+    if dx > 0:
+        out[:, :dx] = out[:, dx:dx + 1]
+    elif dx < 0:
+        out[:, dx:] = out[:, dx - 1:dx]
+    if dy > 0:
+        out[:dy] = 0
+    elif dy < 0:
+        out[dy:] = out[dy - 1:dy]
+    return out
+
+
+@pytest.mark.parametrize("dx,dy", [(3, 0), (5, -2)])
+def test_translation_invariance_synthetic(wall_plan, dx, dy):
+    rep, pig, res = wall_plan
+    moved = plan_rebounds(shift(rep, dx, dy), (ORIGIN[0] + dx, ORIGIN[1] + dy),
+                          (pig[0] + dx, pig[1] + dy), V, G, edge=8, max_expansions=8000)
+    union = length(res.intervals) + length(moved.intervals) - overlap(res.intervals,
+                                                                      moved.intervals)
+    assert overlap(res.intervals, moved.intervals) / union >= 0.9
+
+
+def test_qualitative_intervals_are_translation_invariant(wall_plan):
+    """The zone grid is anchored at the launch point, so the qualitative search sees the same
+    zones after a shift: its intervals agree (up to pixel rounding of the scene)."""
+    rep, pig, _ = wall_plan
+    a = plan_rebounds(rep, ORIGIN, pig, V, G, edge=8, max_expansions=6000, refine=False)
+    b = plan_rebounds(shift(rep, 5, -2), (ORIGIN[0] + 5, ORIGIN[1] - 2), (pig[0] + 5, pig[1] - 2),
+                      V, G, edge=8, max_expansions=6000, refine=False)
+    assert a.solutions
+    assert a.expansions == b.expansions
+    flat_a = [v for s in a.solutions for v in s.interval]
+    flat_b = [v for s in b.solutions for v in s.interval]
+    assert flat_a == pytest.approx(flat_b, abs=1e-6)
+
+
+def test_backpropagation_narrows_the_authors_interval(wall_plan):
+    """Without propagation the launch interval is everything that reaches the first bounce
+    (the authors' extraction); with it, the constraints after the bounce narrow it."""
+    rep, pig, _ = wall_plan
+    kw = dict(edge=8, max_expansions=6000, refine=False)
+    narrow = plan_rebounds(rep, ORIGIN, pig, V, G, **kw)
+    wide = plan_rebounds(rep, ORIGIN, pig, V, G, params=SearchParams(backpropagate=False), **kw)
+    assert wide.solutions and narrow.solutions
+    for lo, hi in narrow.intervals:
+        assert any(a - 1e-6 <= lo and hi <= b + 1e-6 for a, b in wide.intervals)
+
+
+# ------------------------------------------------------------------ CLI
+def test_cli_plan_json_and_overlay(tmp_path, capsys):
+    from PIL import Image
+
+    from agent.cli import main
+
+    polys, pig = SCENES["wall"]
+    rep, _ = build_scene(polys, pig)
+    path = tmp_path / "wall.png"
+    Image.fromarray(rep).save(path)
+    out = tmp_path / "overlay.png"
+    rc = main(["plan", str(path), "--origin", f"{ORIGIN[0]},{ORIGIN[1]}", "--target",
+               f"{pig[0]},{pig[1]}", "--velocity", str(V), "--max-expansions", "6000",
+               "--json", "--overlay", str(out)])
+    assert rc == 0
+    js = json.loads(capsys.readouterr().out)
+    assert js["intervals"] and js["expansions"] <= 6000
+    assert all(lo < hi for lo, hi in js["intervals"])
+    img = np.array(Image.open(out))
+    assert img.shape == rep.shape and img.std() > 0
+    rc = main(["plan", str(tmp_path / "nope.png"), "--origin", "1,1", "--target", "2,2",
+               "--velocity", "70"])
+    assert rc == 2 and "no representation image" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ BTC regression
+def btc_scene(shared_dir: Path, name: str):
+    btc = shared_dir / "btc"
+    if not (btc / "scenes.json").is_file():
+        pytest.skip(f"no BTC scenes in {btc}")
+    cfg = json.loads((btc / "scenes.json").read_text())
+    s = next(s for s in cfg["scenes"] if s["name"] == name)
+    return load_representation(btc / s["image"]), s
+
+
+@pytest.mark.parametrize("name,min_p,min_r", [("BTC-2", 0.6, 0.9), ("BTC-5", 0.75, 0.9),
+                                              ("BTC-8", 0.8, 0.9)])
+def test_btc_regression_refined(shared_dir, name, min_p, min_r):
+    rep, s = btc_scene(shared_dir, name)
+    res = plan_rebounds(rep, s["origin"], s["target"], s["velocity"], s["gravity"],
+                        s["restitution"], s["friction"], edge=8, max_expansions=20000)
+    truth = s["possible_intervals_deg"]
+    ov = overlap(res.intervals, truth)
+    assert ov / length(res.intervals) >= min_p
+    assert ov / length(truth) >= min_r
+
+
+def test_btc4_qualitative_alone_hits_the_truth(shared_dir):
+    rep, s = btc_scene(shared_dir, "BTC-4")
+    res = plan_rebounds(rep, s["origin"], s["target"], s["velocity"], edge=8,
+                        max_expansions=6000, refine=False)
+    truth = s["possible_intervals_deg"]
+    assert overlap(res.intervals, truth) > 0
+    assert overlap(res.intervals, truth) / length(res.intervals) >= 0.9  # precise
+    # the path bounces once, off the ground in front of the cup
+    assert res.solutions[0].motions == ("BOUNCE",)
+    x, y = res.solutions[0].turn_points[0]
+    assert 131 < x < 238 and y > 370
+
+
+def test_btc_translation_invariance(shared_dir):
+    rep, s = btc_scene(shared_dir, "BTC-4")
+    (ox, oy), (tx, ty) = s["origin"], s["target"]
+    a = plan_rebounds(rep, (ox, oy), (tx, ty), s["velocity"], edge=8, max_expansions=6000)
+    b = plan_rebounds(shift(rep, 4, -3), (ox + 4, oy - 3), (tx + 4, ty - 3), s["velocity"],
+                      edge=8, max_expansions=6000)
+    union = length(a.intervals) + length(b.intervals) - overlap(a.intervals, b.intervals)
+    assert overlap(a.intervals, b.intervals) / union >= 0.9
+    assert math.isclose(a.expansions, b.expansions, rel_tol=0.1)

@@ -1,0 +1,199 @@
+"""Simulator screenshots: the sling, pigs and birds are drawn where the world says they are.
+
+Everything is checked against positions computed from the world (screen px, y down; pixel i
+covers [i, i+1), so a mask's centroid in pixel indices is the continuous centre minus 0.5), and
+through the vision pipeline when it exists.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from planner.trajectory import reference_point
+from simulator.backend import SimulatorBackend
+from simulator.camera import Camera, sling_box
+from simulator.groundtruth import ground_truth_json, screenshot_truth
+from simulator.levels import bundled_level_paths, load_level, parse_level
+from simulator.render import PALETTE, render
+from simulator.view import view_of
+
+TOWER = """<Level width="2"><Camera x="0" y="2" minWidth="20" maxWidth="30">
+<Birds><Bird type="BirdRed"/><Bird type="BirdYellow"/><Bird type="BirdBlue"/></Birds>
+<Slingshot x="-8" y="-2.5"><GameObjects>
+<Block type="SquareHole" material="stone" x="6" y="-3.08" rotation="0" />
+<Block type="RectFat" material="wood" x="2" y="-3.285" rotation="0" />
+<Block type="RectFat" material="ice" x="3" y="-3.285" rotation="0" />
+<Pig type="BasicSmall" x="6" y="-2.425" />
+<Pig type="BasicMedium" x="-1" y="-3.11" />
+<Platform type="Platform" x="9" y="1" scaleX="3" scaleY="0.5" />
+<Pig type="BasicBig" x="9" y="1.655" />
+</GameObjects></Level>"""
+
+
+@pytest.fixture(scope="module")
+def backend() -> SimulatorBackend:
+    return SimulatorBackend([parse_level(TOWER)])
+
+
+def _mask(image: np.ndarray, colours: list[tuple[int, int, int]]) -> np.ndarray:
+    m = np.zeros(image.shape[:2], bool)
+    for c in colours:
+        m |= np.all(image == np.array(c, np.uint8), axis=2)
+    return m
+
+
+def _pig_centres_from_world(b: SimulatorBackend) -> list[tuple[float, float, float]]:
+    view = b.view()
+    out = []
+    for s in view.sprites:
+        if s.kind == "pig":
+            c = view.camera.to_screen([s.circle[:2]])[0]
+            out.append((float(c[0]), float(c[1]), s.circle[2] * view.camera.ppu))
+    return out
+
+
+def test_sling_box_is_drawn_exactly(backend: SimulatorBackend) -> None:
+    image = backend.screenshot()
+    assert image.shape == (480, 840, 3) and image.dtype == np.uint8
+    x, y, w, h = backend.sling_box()
+    assert (w, h) == (18, 64)
+    sling = _mask(image, [PALETTE["sling"], PALETTE["sling_dark"]])
+    ys, xs = np.nonzero(sling[:, : x + w + 20])
+    assert abs(xs.min() - x) <= 1 and abs(xs.max() - (x + w - 1)) <= 1
+    assert abs(ys.min() - y) <= 1 and abs(ys.max() - (y + h - 1)) <= 1
+    # the bird on the sling sits on the model's reference point
+    red = _mask(image, [PALETTE["red"]])
+    ys, xs = np.nonzero(red[y - 10 : y + 30, x - 10 : x + w + 10])
+    rx, ry = reference_point((x, y, w, h))
+    assert abs(xs.mean() + x - 10 + 0.5 - rx) <= 1.0
+    assert abs(ys.mean() + y - 10 + 0.5 - ry) <= 1.0
+
+
+def test_pigs_are_drawn_where_the_world_has_them(backend: SimulatorBackend) -> None:
+    image = backend.screenshot()
+    pigs = _mask(image, [PALETTE["pig"], PALETTE["pig_edge"]]).astype(np.uint8)
+    n, _, stats, centroids = cv2.connectedComponentsWithStats(pigs, connectivity=8)
+    found = [(c[0] + 0.5, c[1] + 0.5, stats[i, cv2.CC_STAT_WIDTH] / 2)
+             for i, c in enumerate(centroids) if i > 0 and stats[i, cv2.CC_STAT_AREA] > 20]
+    expected = _pig_centres_from_world(backend)
+    assert len(found) == len(expected) == 3
+    for ex, ey, er in expected:
+        best = min(found, key=lambda f: (f[0] - ex) ** 2 + (f[1] - ey) ** 2)
+        assert abs(best[0] - ex) <= 2 and abs(best[1] - ey) <= 2
+        assert abs(best[2] - er) <= 2
+
+
+def test_materials_sky_and_ground_use_the_game_palette(backend: SimulatorBackend) -> None:
+    image = backend.screenshot()
+    cam = backend.camera()
+    assert tuple(image[5, 400]) == PALETTE["sky_high"]
+    assert tuple(image[cam.ground_row, 700]) == PALETTE["grass"]
+    assert np.all(image[cam.ground_row + 10, 700] < 100)  # the dark ground
+    for material, (wx, wy) in (("stone", (6.0, -3.08)), ("wood", (2.0, -3.285)),
+                               ("ice", (3.0, -3.285)), ("hill", (9.0, 0.9))):
+        px, py = cam.to_screen([[wx, wy]])[0]
+        assert tuple(image[int(py), int(px)]) == PALETTE[material]
+
+
+def test_size_is_configurable_and_scales_the_scene() -> None:
+    b = SimulatorBackend([parse_level(TOWER)], width=640, height=480)
+    image = b.screenshot()
+    assert image.shape == (480, 640, 3)
+    x, y, w, h = b.sling_box()
+    assert (w, h) == (14, 49)
+    cam = Camera(y=2.0, max_width=30.0, width=640, height=480)
+    assert (x, y, w, h) == sling_box(cam, (-8.0, -2.5))
+    for ex, ey, _ in _pig_centres_from_world(b):
+        assert tuple(image[int(ey), int(ex)]) == PALETTE["pig"]
+
+
+def test_trajectory_dots_follow_the_shot() -> None:
+    level = load_level(next(p for p in bundled_level_paths() if p.stem.startswith("std_01")))
+    b = SimulatorBackend([level])
+    before = b.screenshot()
+    b.play_angle(20.0)
+    after = render(b.world, trajectory=True)
+    plain = render(b.world, trajectory=False)
+    white = _mask(after, [PALETTE["trajectory"]]) & ~_mask(plain, [PALETTE["trajectory"]])
+    assert white.sum() > 50
+    # the dots lie on the recorded flight
+    ys, xs = np.nonzero(white)
+    pts = b.camera().to_screen(np.asarray(b.world.trajectory))
+    d = np.min(np.hypot(pts[None, :, 0] - xs[:, None] - 0.5, pts[None, :, 1] - ys[:, None] - 0.5),
+               axis=1)
+    assert np.percentile(d, 95) < 3
+    assert before.shape == after.shape
+
+
+def test_ground_truth_matches_the_picture(backend: SimulatorBackend) -> None:
+    text = ground_truth_json(backend.view())
+    assert text.endswith(" " * 5)
+    data = json.loads(text)
+    features = data[0]["features"]
+    labels = [f["properties"]["label"] for f in features]
+    assert labels[0] == "Ground" and features[0]["properties"]["yindex"] == 394
+    sling = next(f for f in features if f["properties"]["label"] == "Slingshot")
+    x, y, w, h = backend.sling_box()
+    ring = sling["geometry"]["coordinates"][0]
+    assert min(p[0] for p in ring) == x and max(p[0] for p in ring) == x + w
+    assert min(p[1] for p in ring) == y and max(p[1] for p in ring) == y + h
+    pigs = [f for f in features if f["properties"].get("type") == "pig"]
+    assert len(pigs) == 3
+    expected = _pig_centres_from_world(backend)
+    for f in pigs:
+        ring = np.asarray(f["geometry"]["coordinates"][0][:-1], float)
+        cx, cy = ring.mean(axis=0)
+        assert min(np.hypot(cx - ex, cy - ey) for ex, ey, _ in expected) <= 2
+    truth = screenshot_truth(backend.view())["truth"]
+    assert truth["pig_count"] == 3 and truth["bird_on_sling"] == "RedBird"
+    assert truth["birds"] == {"RedBird": 1, "YellowBird": 1, "BlueBird": 1}
+    assert truth["sling_box"] == dict(zip("xywh", backend.sling_box()))
+
+
+def test_ground_truth_noise_keeps_birds_exact(backend: SimulatorBackend) -> None:
+    rng = np.random.default_rng(3)
+    exact = json.loads(ground_truth_json(backend.view()))[0]["features"]
+    noisy = json.loads(ground_truth_json(backend.view(), rng))[0]["features"]
+    moved = 0
+    for a, b in zip(exact, noisy):
+        if a["properties"].get("type") in ("wood", "ice", "stone", "platform"):
+            da = np.asarray(a["geometry"]["coordinates"][0], float)
+            db = np.asarray(b["geometry"]["coordinates"][0], float)
+            assert np.abs(da - db).max() <= 3
+            moved += int(np.abs(da - db).max() > 0)
+        elif a["properties"].get("type") in ("bird", "pig") or a["properties"]["label"] in (
+                "Slingshot", "Ground"):
+            assert a == b
+    assert moved >= 1
+
+
+def test_view_reads_a_fresh_world_without_a_backend() -> None:
+    from simulator.world import World
+
+    world = World(parse_level(TOWER))
+    view = view_of(world)
+    assert view.sling_box == (183, 332, 18, 64)
+    assert [s.kind for s in view.sprites].count("pig") == 3
+    assert view.bird_on_sling[0] == "red" and [k for k, _ in view.waiting_birds] == [
+        "yellow", "blue"]
+
+
+def test_vision_finds_the_rendered_sling_and_pigs(backend: SimulatorBackend) -> None:
+    try:
+        pipeline = importlib.import_module("vision.pipeline")
+    except ModuleNotFoundError:
+        pytest.skip("vision.pipeline is not there yet")
+    scene = pipeline.analyse(backend.screenshot())
+    assert scene.sling is not None, scene.reason
+    for got, want in zip(scene.sling.box, backend.sling_box()):
+        assert abs(got - want) <= 2
+    expected = _pig_centres_from_world(backend)
+    assert len(scene.pigs) == len(expected)
+    for ex, ey, _ in expected:
+        assert min(np.hypot(p.x - ex, p.y - ey) for p in scene.pigs) <= 2.5
+    assert scene.bird_on_sling == "red"
