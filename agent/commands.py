@@ -45,8 +45,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                       help="losses on a level before moving on (default 3)")
     play.add_argument("--time-limit", type=float, default=None, metavar="MIN",
                       help="our own cap on the round in minutes (the server's limit applies too)")
-    play.add_argument("--plan-budget", type=float, default=2.0, metavar="S",
-                      help="most seconds the planner may think per shot (default 2)")
+    play.add_argument("--plan-budget", type=float, default=1.0, metavar="S",
+                      help="most seconds the planner may think per shot (default 1)")
     play.add_argument("--deep-budget", type=float, default=5.0, metavar="S",
                       help="seconds for a second, deeper think when the quick plan found only "
                       "the naive shot or missed before (default 5; 0 = never)")
@@ -71,7 +71,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     demo.add_argument("--levels", default="all", help="'all' or a list like 1-5,8")
     demo.add_argument("--strategy", choices=("full", "naive"), default="full")
-    demo.add_argument("--max-attempts", type=int, default=2, metavar="N")
+    demo.add_argument("--max-attempts", type=int, default=3, metavar="N")
     demo.add_argument("--plan-budget", type=float, default=1.0, metavar="S")
     demo.add_argument("--deep-budget", type=float, default=5.0, metavar="S")
     demo.add_argument("--out", default=None, metavar="DIR", help="also keep the records here")
@@ -87,7 +87,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     replay.add_argument("dir", metavar="DIR")
     replay.add_argument("--out", default=None, metavar="DIR", help="where overlays go")
     replay.add_argument("--strategy", choices=("full", "naive"), default="full")
-    replay.add_argument("--plan-budget", type=float, default=2.0, metavar="S")
+    replay.add_argument("--plan-budget", type=float, default=1.0, metavar="S")
     replay.set_defaults(func=_replay)
 
 

@@ -2,7 +2,9 @@
 
 :class:`Agent` drives a duck-typed client (the methods of ``protocol.client.AgentClient``) with
 a ``decide(scene, budget_s) -> plan`` function (:class:`agent.decider.Decider`) and a
-``see(image) -> Scene`` function (``vision.pipeline.analyse``). It never dies mid-round:
+``see(image) -> Scene`` function (``vision.pipeline.analyse``); which plan to shoot on a scene
+(and what the scene memory adds) is :class:`agent.choice.ShotChooser`'s business. It never
+dies mid-round:
 
 - vision finds no sling → zoom out and look again (``sling_retries`` times), then reuse the
   last sling seen, else give the level up for this pass;
@@ -29,9 +31,10 @@ from typing import Any
 
 import numpy as np
 
-from agent.decider import NoSling, default_plan, sling_box
+from agent.choice import ShotChooser
+from agent.decider import fit_region, sling_box
 from agent.levels import LevelChooser, LevelStats, select_levels
-from agent.memory import ShotMemory, scene_signature
+from agent.memory import ShotMemory
 from agent.reconnect import Backoff, ReconnectFailed, reconnect
 from agent.records import ShotLog, ShotRecord, summarise_scene
 from protocol.errors import ConnectionLost, ProtocolError, ServerTerminated
@@ -53,7 +56,8 @@ class PlayConfig:
     most the planner may think per shot (less when the level's time budget runs short);
     ``max_shots_per_attempt`` restarts a level whose shots never end it; ``settle_*`` the
     polling after a shot (the scene is still when two screenshots, ``settle_poll_s`` apart,
-    differ by at most ``settle_diff`` grey levels on average).
+    differ by at most ``settle_diff`` grey levels on average); ``region_check`` shortens drags
+    whose release point the 2014 server would silently refuse (x > 600 or y < 100).
     """
 
     team_id: int = 28_888
@@ -62,7 +66,7 @@ class PlayConfig:
     max_attempts: int = 3
     time_limit_min: float | None = None
     time_margin_s: float = 5.0
-    plan_budget_s: float = 2.0
+    plan_budget_s: float = 1.0
     deep_budget_s: float = 5.0
     min_plan_budget_s: float = 0.2
     sling_retries: int = 2
@@ -74,6 +78,7 @@ class PlayConfig:
     settle_diff: float = 0.5
     load_timeout_s: float = 30.0
     zoom_out_on_load: bool = True
+    region_check: bool = True
     backoff: Backoff = field(default_factory=Backoff)
 
     def __post_init__(self) -> None:
@@ -178,12 +183,15 @@ class Agent:
         self.shot_log = shot_log
         self._draw = draw
         self.on_level = on_level
-        self.memory = memory
-        self.explore = explore
-        self.fan = fan
-        self.arcs = arcs
-        self.sweep = sweep
-        self._pending_outcome: tuple[Any, int, int, int] | None = None
+        self.shots = ShotChooser(
+            decide,
+            memory=memory,
+            ideas=(("arc", arcs), ("fan", fan), ("sweep", sweep)),
+            explore=explore,
+            deep_budget_s=self.config.deep_budget_s,
+            deep_allowed=self._deep_allowed,
+            event=self._event,
+        )
         self.clock = clock
         self.sleep = sleep
         self.chooser: LevelChooser | None = None
@@ -377,7 +385,7 @@ class Agent:
     def _on_bug(self, exc: Exception) -> None:
         level = self._last_level
         self._bugs += 1
-        log.exception("unexpected error during level %s", level)
+        log.debug("unexpected error during level %s", level, exc_info=exc)
         self._event(
             "error",
             f"unexpected {type(exc).__name__} during level {level}: {exc}; leaving the level",
@@ -446,10 +454,23 @@ class Agent:
         t0 = self.clock()
         budget = self.chooser.level_budget_s(self._time_left())
         shot_in_attempt = 0
+        reloaded = False
         while True:
             state = self._wait_playing(level)
             self._last_state = state
-            if state in (GameState.WON, GameState.LOST):
+            if state in (GameState.WON, GameState.LOST) and shot_in_attempt == 0:
+                # an end screen before our first shot is the previous level's, not a result
+                if not reloaded:
+                    self._event("stale_state", f"level {level} shows {state.name} before any "
+                                "shot; loading it again", level=level)
+                    reloaded = True
+                    self.client.load_level(level)
+                    self._pending = None
+                    continue
+                self._event("stale_state", f"level {level} still shows {state.name} after "
+                            "reloading; giving it up for now", level=level)
+                state = GameState.UNKNOWN  # give the level up below, count nothing
+            elif state in (GameState.WON, GameState.LOST):
                 self._finish(level, state, self.clock() - t0)
                 return
             spent = self.clock() - t0
@@ -607,20 +628,17 @@ class Agent:
         plan_budget: float,
     ) -> GameState:
         t = self.clock()
-        self._resolve_pending(level, attempt, scene)
-        sig = scene_signature(level, scene)
-        if self.memory is not None:
-            sig = self.memory.key(sig)
-        plan, choice = self._plan(level, sig, scene, plan_budget, fallbacks)
+        chosen = self.shots.choose(level, attempt, scene, plan_budget, fallbacks)
+        plan, choice = chosen.plan, chosen.choice
         decision_s = self.clock() - t
         if str(getattr(plan, "reason", "")).startswith("fallback:"):
             self._event("fallback", f"level {level}: {plan.reason}", logging.INFO, level=level)
+        plan = self._fit_region(level, scene, plan)
         fx, fy = (int(v) for v in plan.focus)
         record = functools.partial(
             self._record, level, attempt, shot_in_attempt, image, scene, plan, vision_s,
             decision_s, fallbacks=fallbacks, choice=choice,
         )
-        tried = None if self.memory is None else self.memory.used(sig, plan, choice)
         self.decision_s.append(vision_s + decision_s)
         accepted = False
         try:
@@ -644,97 +662,32 @@ class Agent:
             raise
         record(accepted, state_after.name, score)
         self._shot_score = score
-        if tried is not None:
-            if state_after == GameState.WON:
-                tried.outcome = "hit"
-            elif state_after == GameState.LOST:
-                tried.outcome = "miss"
-            else:  # known at the next look: did a pig die?
-                self._pending_outcome = (tried, level, attempt, len(getattr(scene, "pigs", ())))
+        self.shots.booked(chosen, state_after)
         return state_after
 
-    # --- choosing the plan ------------------------------------------------------------------
-    def _resolve_pending(self, level: int, attempt: int, scene: Any) -> None:
-        pending, self._pending_outcome = self._pending_outcome, None
-        if pending is None:
-            return
-        tried, p_level, p_attempt, n_pigs = pending
-        if (p_level, p_attempt) == (level, attempt):
-            tried.outcome = "hit" if len(getattr(scene, "pigs", ())) < n_pigs else "miss"
-
-    def _safe_decide(
-        self, decide: Callable[[Any, float], Any], scene: Any, budget: float, level: int,
-        fallbacks: list[str],
-    ) -> Any:
+    def _fit_region(self, level: int, scene: Any, plan: Any) -> Any:
+        """The plan with its drag shortened, if need be, to pass the 2014 server's region
+        check (see :func:`agent.decider.fit_region`); the same plan otherwise."""
+        if not self.config.region_check:
+            return plan
+        fx, fy = (int(v) for v in plan.focus)
+        box = sling_box(scene)
+        ref = None if box is None else (box[0] + 0.5 * box[2], box[1] + 0.65 * box[2])
+        dx, dy = fit_region(fx, fy, int(plan.dx), int(plan.dy), ref)
+        if (dx, dy) == (int(plan.dx), int(plan.dy)):
+            return plan
         try:
-            return decide(scene, budget)
-        except NoSling as exc:  # cannot happen with a sling, but a decide() may disagree
-            fallbacks.append("default shot")
-            return default_plan(scene, f"decide found no sling: {exc}")
-        except Exception as exc:  # the decide function must never end the round
-            self._event(
-                "decide_failed",
-                f"level {level}: decide failed ({type(exc).__name__}: {exc}); default shot",
-                level=level,
-            )
-            fallbacks.append("default shot")
-            return default_plan(scene, f"decide failed: {exc}")
-
-    def _plan(
-        self, level: int, sig: Any, scene: Any, budget: float, fallbacks: list[str]
-    ) -> tuple[Any, str]:
-        """The plan for this scene and how it was chosen: "quick", "cached" (the quick plan of
-        an earlier visit), "deep", "remembered", "arc", "fan", "sweep" or "explore" (see
-        :mod:`agent.memory`); without a memory always "quick"."""
-        mem = self.memory
-        if mem is None:
-            return self._safe_decide(self.decide, scene, budget, level, fallbacks), "quick"
-        remembered = mem.good(sig)
-        if remembered is not None:
-            return remembered, "remembered"
-        quick = mem.quick(sig)
-        quick_choice = "cached"  # planned on an earlier visit of this scene
-        if quick is None:
-            quick = self._safe_decide(self.decide, scene, budget, level, fallbacks)
-            mem.set_quick(sig, quick)
-            quick_choice = "quick"
-        if _planned(quick) and not mem.missed(sig, quick):
-            return quick, quick_choice
-        deep_budget = self.config.deep_budget_s
-        if deep_budget > budget and not mem.deep_done(sig) and self._deep_allowed(deep_budget):
-            why = "missed before" if mem.missed(sig, quick) else f"only a {quick.method} shot"
-            self._event(
-                "deep_think",
-                f"level {level}: quick plan {why}; thinking again with {deep_budget:.1f} s",
-                logging.INFO, level=level,
-            )
-            mem.set_deep(sig, self._safe_decide(self.decide, scene, deep_budget, level, fallbacks))
-        deep = mem.deep(sig)
-        if deep is not None and _planned(deep) and not mem.missed(sig, deep):
-            return deep, "deep"
-        for name, source in (("arc", self.arcs), ("fan", self.fan), ("sweep", self.sweep)):
-            if source is None:
-                continue
-            if not mem.ideas_done(sig, name) and (name == "arc" or self._deep_allowed(deep_budget)):
-                try:
-                    plans = list(source(scene, deep_budget))
-                except Exception as exc:  # an idea that fails is no idea, never an end
-                    self._event(f"{name}_failed", f"level {level}: {name} ideas failed ({exc})",
-                                level=level)
-                    plans = []
-                mem.set_ideas(sig, name, plans)
-                self._event(f"{name}_ideas", f"level {level}: no planned shot left; "
-                            f"{len(plans)} {name} shot(s) to try", logging.INFO, level=level)
-            for plan in mem.ideas(sig, name):
-                if not (mem.near_miss(sig, plan) if name == "sweep" else mem.missed(sig, plan)):
-                    return plan, name
-        if not mem.missed(sig, quick):
-            return quick, quick_choice
-        if self.explore is not None:
-            self._event("explore", f"level {level}: every plan for this scene missed; "
-                        "exploring with a random naive shot", logging.INFO, level=level)
-            return self._safe_decide(self.explore, scene, budget, level, fallbacks), "explore"
-        return quick, "quick"
+            fitted = replace(plan, dx=dx, dy=dy, release=(fx + dx, fy + dy))
+        except (TypeError, ValueError) as exc:
+            log.debug("cannot shorten the drag of %r: %s", plan, exc)
+            return plan
+        self._event(
+            "drag_shortened",
+            f"level {level}: release {tuple(plan.release)} fails the server's region check "
+            f"(x <= 600, y >= 100); same direction, shorter drag: {(fx + dx, fy + dy)}",
+            logging.INFO, level=level,
+        )
+        return fitted
 
     def _deep_allowed(self, deep_budget: float) -> bool:
         left = self._time_left()
@@ -844,11 +797,6 @@ class Agent:
         except Exception as exc:  # an overlay is a convenience: never stop for one
             log.warning("overlay for shot %d failed: %s", record.shot, exc)
             return None
-
-
-def _planned(plan: Any) -> bool:
-    """Whether a plan aims (direct or rebound) rather than falls back (naive, default)."""
-    return str(getattr(plan, "method", "")) not in ("naive", "default")
 
 
 def _label(record: ShotRecord) -> str:

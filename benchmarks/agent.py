@@ -21,7 +21,7 @@ from typing import Any
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--pattern", default="*.xml",
                         help="which bundled levels (a glob on the file name; default all)")
-    parser.add_argument("--max-attempts", type=int, default=2, metavar="N")
+    parser.add_argument("--max-attempts", type=int, default=3, metavar="N")
     parser.add_argument("--plan-budget", type=float, default=1.0, metavar="S")
     parser.add_argument("--deep-budget", type=float, default=5.0, metavar="S")
     parser.add_argument("--strategies", default="full,naive")

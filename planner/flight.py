@@ -19,6 +19,7 @@ All rays of a fan are stepped together (numpy over angles, no per-ray Python loo
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import cv2
@@ -28,6 +29,28 @@ from planner.zones import FLIGHT_FREE_TYPES, GROUND
 
 #: rows of ground appended below the image: "everything below the image is ground"
 GROUND_PAD = 24
+
+#: radius (px) of the bird disc in the numeric flight (0 = the point bird of the paper)
+BIRD_RADIUS_PX = 0.0
+
+#: contact model: "scale" (paper: v' = friction·w − restitution·u) or "disc" (Coulomb, spin)
+CONTACT_MODEL = "scale"
+
+
+def dilate_disc(mask: np.ndarray, radius: float) -> np.ndarray:
+    """(H, W) bool ``mask`` grown by a disc of ``radius`` px (pixel centres within radius).
+
+    >>> m = np.zeros((7, 7), bool); m[3, 3] = True
+    >>> int(dilate_disc(m, 2.0).sum())
+    13
+    """
+    k = int(math.floor(radius))
+    if k <= 0:
+        return mask.copy()
+    yy, xx = np.mgrid[-k:k + 1, -k:k + 1]
+    ker = ((xx * xx + yy * yy) <= radius * radius + 1e-9).astype(np.uint8)
+    return cv2.dilate(mask.astype(np.uint8), ker, borderType=cv2.BORDER_CONSTANT,
+                      borderValue=0) > 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,8 +77,17 @@ class PixelScene:
             )
 
     @classmethod
-    def from_representation(cls, representation: np.ndarray) -> PixelScene:
-        """Build from an (H, W, 3) uint8 representation (channel 0 type id)."""
+    def from_representation(cls, representation: np.ndarray, *,
+                            bird_radius: float | None = None) -> PixelScene:
+        """Build from an (H, W, 3) uint8 representation (channel 0 type id).
+
+        ``bird_radius`` (px, default :data:`BIRD_RADIUS_PX`): the bird is a disc of that radius,
+        so the obstacles are dilated by it (the configuration space of the disc's centre) and a
+        ray — the centre — collides where the disc would touch an obstacle. 0 = a point bird.
+        """
+        r = BIRD_RADIUS_PX if bird_radius is None else float(bird_radius)
+        if not r >= 0:
+            raise ValueError(f"expected bird_radius >= 0 px, got {bird_radius}")
         if representation.ndim != 3 or representation.shape[2] < 1:
             raise ValueError(f"expected an (H, W, 3) representation, got {representation.shape}")
         types = representation[..., 0].astype(np.uint8)
@@ -63,6 +95,8 @@ class PixelScene:
         pad = np.full((GROUND_PAD, w), GROUND, np.uint8)
         types = np.vstack([types, pad])
         solid = ~np.isin(types, FLIGHT_FREE_TYPES)
+        if r > 0:
+            solid = dilate_disc(solid, r)
         # Outward normal = minus the gradient of a smoothed solid field; y-up flips the row axis.
         field_ = cv2.GaussianBlur(solid.astype(np.float32), (0, 0), 1.5,
                                   borderType=cv2.BORDER_REPLICATE)
@@ -82,6 +116,7 @@ class FanResult:
 
     ``hit`` (n,) bool: the ray touched the target. ``bounces`` (n,) int: rebounds before that.
     ``hit_speed`` (n,) float: speed when it touched the target (0 if it did not).
+    ``slides`` (n,) int: sliding contacts (steps in contact without a rebound) on the way.
     ``turn_points`` list of n lists of (x, y) image px where the ray bounced (or started sliding).
     """
 
@@ -91,6 +126,7 @@ class FanResult:
     turn_points: list[list[tuple[float, float]]]
     path: np.ndarray | None = None
     hit_speed: np.ndarray | None = None
+    slides: np.ndarray | None = None
 
 
 def fly_fan(
@@ -111,6 +147,7 @@ def fly_fan(
     record_path: bool = False,
     max_path_px: float = 5000.0,
     max_contacts: int = 600,
+    contact: str = CONTACT_MODEL,
 ) -> FanResult:
     """Fly every launch angle of ``angles_deg`` (degrees CCW from +x, y up) from ``origin``.
 
@@ -136,6 +173,8 @@ def fly_fan(
     hit = np.zeros(n, bool)
     hit_speed = np.zeros(n)
     contacts = np.zeros(n, np.int32)
+    slides = np.zeros(n, np.int32)
+    spin = np.zeros(n)  # ω·r of the disc (y-up, CCW +), same units as the velocity
     bounces = np.zeros(n, np.int32)
     turns: list[list[tuple[float, float]]] = [[] for _ in range(n)]
     hgt, wid = scene.solid.shape
@@ -195,12 +234,31 @@ def fly_fan(
             rebound = -restitution * vn
             bounce = into & (rebound > slide_speed)
             slide = into & ~bounce
-            nvx = np.where(bounce, friction * tx + rebound * nxk, 0.0)
-            nvy2 = np.where(bounce, friction * ty + rebound * nyk, 0.0)
-            tspeed = np.hypot(tx, ty)
-            keep = np.clip(1.0 - friction * np.abs(vn) / np.maximum(tspeed, 1e-9), 0.0, 1.0)
-            nvx = np.where(slide, tx * keep, nvx)
-            nvy2 = np.where(slide, ty * keep, nvy2)
+            if contact == "disc":
+                # Rigid disc with Coulomb friction (Box2D-like): the normal part is reversed
+                # at `restitution` (removed when sliding); a tangential impulse opposes the
+                # slip of the contact point (v·t − ω·r) and is bounded by friction × normal
+                # impulse; for a uniform disc it changes the slip three times as fast as v_t
+                # (I = m r²/2), so at most a third of the slip is removed: the disc rolls.
+                tux, tuy = -nyk, nxk  # tangent: the normal turned 90° CCW
+                vt = ux * tux + uy * tuy
+                slip = vt - spin[idx[k]]
+                e_n = np.where(bounce, restitution, 0.0)
+                jmax = friction * (1.0 + e_n) * np.abs(vn)
+                j = np.sign(slip) * np.minimum(jmax, np.abs(slip) / 3.0)
+                vt2 = vt - j
+                vn2 = -e_n * vn
+                nvx = np.where(into, vt2 * tux + vn2 * nxk, 0.0)
+                nvy2 = np.where(into, vt2 * tuy + vn2 * nyk, 0.0)
+                spin[idx[k[into]]] += 2.0 * j[into]
+            else:
+                nvx = np.where(bounce, friction * tx + rebound * nxk, 0.0)
+                nvy2 = np.where(bounce, friction * ty + rebound * nyk, 0.0)
+                tspeed = np.hypot(tx, ty)
+                keep = np.clip(1.0 - friction * np.abs(vn) / np.maximum(tspeed, 1e-9),
+                               0.0, 1.0)
+                nvx = np.where(slide, tx * keep, nvx)
+                nvy2 = np.where(slide, ty * keep, nvy2)
             dead[k[~into]] = True  # still not moving into it: a degenerate contact
             g = idx[k]
             vx[g] = nvx
@@ -215,6 +273,7 @@ def fly_fan(
             contacts[g] += 1
             dead[k[contacts[g] > max_contacts]] = True
             bounces[g[bounce]] += 1
+            slides[g[slide]] += 1
             if record_turns:
                 for j in g[bounce]:
                     turns[j].append((float(x[j]), float(y[j])))
@@ -226,7 +285,7 @@ def fly_fan(
         idx = idx[~dead]
     return FanResult(angles_deg=angles, hit=hit, bounces=bounces, turn_points=turns,
                      path=np.array(path, np.float64).reshape(-1, 2) if record_path else None,
-                     hit_speed=hit_speed)
+                     hit_speed=hit_speed, slides=slides)
 
 
 def step_path(scene: PixelScene, origin: tuple[float, float], angle_deg: float, velocity: float,

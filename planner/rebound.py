@@ -428,6 +428,7 @@ class _Search:
         passable = ~self.solid | has_t
         self.h = distance_field(passable, (tr, tc), self.e)
         self.goal = self._goal_zones(has_t, target_type)
+        self.zone_class = np.where(self.goal, 1, np.where(self.solid, 3, 2)).astype(np.int8)
         self.serial = 0
 
     def _goal_zones(self, has_t: np.ndarray, target_type: int) -> np.ndarray:
@@ -532,11 +533,23 @@ class _Search:
             return []
         lo, hi = gravity_intervals(xa[sel], ya[sel], xb[sel], yb[sel], sp[sel], self.g,
                                    lo0[sel], hi0[sel], plo[sel], phi[sel], self.p.split_branches)
-        out = []
-        for j, k in zip(*np.nonzero(~np.isnan(lo))):
-            row = sel[j]
-            out.append((batch[idx[row]], int(edges[row]), float(lo[j, k]), float(hi[j, k])))
-        return out
+        jj, kk = np.nonzero(~np.isnan(lo))
+        if jj.size == 0:
+            return []
+        rows_ = sel[jj]
+        ed = edges[rows_]
+        nr = rr[rows_].astype(np.int64) + np.where(ed == BOTTOM, 1, np.where(ed == TOP, -1, 0))
+        nc = cc[rows_].astype(np.int64) + np.where(ed == RIGHT, 1, np.where(ed == LEFT, -1, 0))
+        # class of the zone entered: 0 out of the game, 1 goal, 2 free, 3 solid; and its h
+        ncc = np.clip(nc, 0, self.cols - 1)
+        nrc = np.clip(nr, 0, self.rows - 1)
+        code = np.where(nr < 0, 2, self.zone_class[nrc, ncc])
+        code = np.where(nr >= self.rows, 3, code)
+        code = np.where((nc < 0) | (nc >= self.cols) | ~self.inside_col[ncc], 0, code)
+        hh = self.h[nrc, ncc] + np.maximum(-nr, 0) * self.e
+        los, his = lo[jj, kk], hi[jj, kk]
+        return list(zip([batch[i] for i in idx[rows_].tolist()], ed.tolist(), los.tolist(),
+                        his.tolist(), code.tolist(), hh.tolist()))
 
     def new_turn(self, x, y, speed, sign, launch, angle, collapsed, parent, motion) -> _Turn:
         self.serial += 1
@@ -675,7 +688,7 @@ class _Search:
             counter += 1
             heapq.heappush(heaps[k], (h0, counter, st))
 
-        def push(st: _State, sector: int) -> None:
+        def push(st: _State, sector: int, h: float | None = None) -> None:
             nonlocal counter
             if st.motion == Motion.SLIDE:
                 key = (st.r, st.c, 2, round(math.degrees(math.atan2(st.ty, st.tx)) / 5.0),
@@ -697,7 +710,7 @@ class _Search:
                 open_fans.setdefault(mkey, []).append(st)
             st.sector = sector
             counter += 1
-            f = self.heur(st.r, st.c) + p.g_weight * st.g
+            f = (self.heur(st.r, st.c) if h is None else h) + p.g_weight * st.g
             heapq.heappush(heaps[sector], (f, counter, st))
 
         def covered(ivs: list[tuple[float, float]]) -> bool:
@@ -774,23 +787,27 @@ class _Search:
                     self.expand_slide(st, lambda s2, k=st.sector: push(s2, k), add_solution)
                 else:
                     flying.append(st)
-            for st, edge, lo, hi in self.crossings(flying):
-                self.transition(st, edge, lo, hi, push, add_solution)
+            for st, edge, lo, hi, code, h in self.crossings(flying):
+                self.transition(st, edge, lo, hi, code, h, push, add_solution)
             live = [k for k in range(n_sec) if heaps[k]]
         return solutions, expansions, first, visited
 
-    def transition(self, st: _State, edge: int, lo: float, hi: float, push, add_solution):
-        """FLY/BOUNCE → FLY, BOUNCE or SLIDE through ``edge`` (Figure 1), or the goal."""
-        dr, dc = _STEP[edge]
-        nr, nc = st.r + dr, st.c + dc
-        if not self.col_ok(nc):
+    def transition(self, st: _State, edge: int, lo: float, hi: float, code: int, h: float,
+                   push, add_solution):
+        """FLY/BOUNCE → FLY, BOUNCE or SLIDE through ``edge`` (Figure 1), or the goal;
+        ``code``/``h`` are the class (0 out, 1 goal, 2 free, 3 solid) and heuristic of the zone
+        entered, looked up for the whole batch in :meth:`crossings`."""
+        if code == 0:
             return
-        if self.is_goal(nr, nc):
+        if code == 1:
             add_solution(st, st.turn, lo, hi)
             return
+        dr, dc = _STEP[edge]
+        nr, nc = st.r + dr, st.c + dc
         k = st.sector
-        if not self.is_solid(nr, nc):
-            push(_State(nr, nc, _OPP[edge], Motion.FLY, st.turn, lo, hi, st.g + self.e, st), k)
+        if code == 2:
+            push(_State(nr, nc, _OPP[edge], Motion.FLY, st.turn, lo, hi, st.g + self.e, st), k,
+                 h)
             return
         if st.turn.bounces >= self.p.max_bounces:
             return

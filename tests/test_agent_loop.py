@@ -399,3 +399,25 @@ def test_memory_explores_when_every_plan_missed():
     # the rebound plan missed; deep gave the same plan; the fan's run missed; explore hit
     assert [r.choice for r in result.records] == ["quick", "fan", "explore"]
     assert [s[2] for s in client.shots] == [REBOUND_DX, -77, DIRECT_DX]
+
+
+def test_an_end_screen_before_the_first_shot_is_not_a_result():
+    class Stale(FakeClient):
+        """After loading level 1 it keeps showing the previous WON screen once, then twice."""
+
+        def load_level(self, level):
+            ok = super().load_level(level)
+            self.stale = getattr(self, "stale", 0) + 1
+            if level == 1 and self.stale == 1:
+                self.state = GameState.WON  # shown once: a reload fixes it
+            if level == 2:
+                self.state = GameState.LOST  # for ever: the level is given up, not lost
+            return ok
+
+    client = Stale([REBOUND_DX, REBOUND_DX])
+    agent, result = run(client, max_attempts=1)
+    assert result.levels[0] == {"level": 1, "won": True, "score": 30_000, "shots": 1,
+                                "methods": ["rebound"]}
+    assert result.levels[1]["won"] is False and result.levels[1]["shots"] == 0
+    assert agent.chooser.stats[2].losses == 1  # abandoned for this pass
+    assert [c[1] for c in client.log if c[0] == "load_level"] == [1, 1, 2, 2]

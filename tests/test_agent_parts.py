@@ -272,3 +272,20 @@ def test_fan_search_finds_a_pig_in_the_open():
     best = plans[0]
     assert best.interval_deg[0] <= best.launch_angle_deg <= best.interval_deg[1] + 0.5
     assert fan_plans(Scene(840, 480, SLING, "", pigs=())) == []
+
+
+def test_fit_region_keeps_the_direction_and_passes_the_2014_region_check():
+    import math
+
+    from agent.decider import MIN_DRAG_PX, fit_region
+
+    for angle in (-60.0, -45.0, -33.0, -20.0):
+        rad = math.radians(angle)
+        dx, dy = int(-640 * math.cos(rad)), int(640 * math.sin(rad))
+        fdx, fdy = fit_region(192, 343, dx, dy, ref=(192.0, 343.7))
+        assert 343 + fdy >= 100 and 192 + fdx <= 600
+        assert math.hypot(fdx, fdy) >= MIN_DRAG_PX
+        before = math.degrees(math.atan2(343 + dy - 343.7, 192 + dx - 192.0))
+        after = math.degrees(math.atan2(343 + fdy - 343.7, 192 + fdx - 192.0))
+        assert abs(before - after) < 0.05
+    assert fit_region(192, 343, -600, 300) == (-600, 300)

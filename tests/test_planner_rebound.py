@@ -241,3 +241,17 @@ def test_btc_translation_invariance(shared_dir):
     union = length(a.intervals) + length(b.intervals) - overlap(a.intervals, b.intervals)
     assert overlap(a.intervals, b.intervals) / union >= 0.9
     assert math.isclose(a.expansions, b.expansions, rel_tol=0.1)
+
+
+def test_btc6_needs_and_finds_a_slide(shared_dir):
+    """BTC-6 (the paper's sliding level): the upper truth interval is reached by sliding down
+    the slab's slope onto the pig; the qualitative search finds such SLIDE paths."""
+    rep, s = btc_scene(shared_dir, "BTC-6")
+    res = plan_rebounds(rep, s["origin"], s["target"], s["velocity"], edge=8,
+                        max_expansions=12000, refine=False)
+    slides = [so for so in res.solutions if "SLIDE" in so.motions]
+    assert slides
+    assert overlap([so.interval for so in slides], [(56.5, 60.5)]) > 0
+    # the slide starts on the slab's right face (x 590..690, descending to the right)
+    x, y = slides[0].turn_points[0]
+    assert 590 < x < 690 and 290 < y < 385
