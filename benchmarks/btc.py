@@ -76,12 +76,30 @@ def precision_recall(found, truth) -> tuple[float, float, bool]:
     return (ov / tot if tot > 0 else 0.0, ov / tt if tt > 0 else 0.0, ov > 0)
 
 
+def shot_in_truth(found, truth) -> bool:
+    """Whether the shot the strategy would take — the centre of the widest found interval
+    (``planner.strategy``'s choice) — lies inside a truth interval (degrees).
+
+    >>> shot_in_truth([(0, 1), (10, 14)], [(11, 13)])
+    True
+    >>> shot_in_truth([(0, 4), (10, 11)], [(10, 11)])
+    False
+    """
+    f = merge(found)
+    if not f:
+        return False
+    lo, hi = max(f, key=lambda iv: iv[1] - iv[0])
+    centre = 0.5 * (lo + hi)
+    return any(a <= centre <= b for a, b in merge(truth))
+
+
 def scan_baseline(rep, scene: dict, step_deg: float = 0.05) -> tuple[list, float]:
-    """Every launch angle in [−89°, 89°] at ``step_deg``, flown numerically."""
+    """Every launch angle in [−89°, 89°] at ``step_deg``, flown numerically (the planner's
+    flight model: bird disc, robust core — the same rules as the refinement)."""
     import numpy as np
 
     from planner.flight import PixelScene, fly_fan
-    from planner.refine import runs_to_intervals, target_mask
+    from planner.refine import CORE_DEG, robust_core, runs_to_intervals, target_mask
 
     t0 = time.monotonic()
     ps = PixelScene.from_representation(rep)
@@ -90,7 +108,8 @@ def scan_baseline(rep, scene: dict, step_deg: float = 0.05) -> tuple[list, float
     ang = ks * step_deg
     res = fly_fan(ps, scene["origin"], ang, scene["velocity"], scene["gravity"],
                   scene["restitution"], scene["friction"], mask)
-    iv = runs_to_intervals(ang, res.hit, step_deg, 0.15)
+    hit = robust_core(res.hit, int(round(CORE_DEG / step_deg)))
+    iv = runs_to_intervals(ang, hit, step_deg, 0.15)
     return iv, time.monotonic() - t0
 
 
@@ -121,7 +140,8 @@ def run(args: argparse.Namespace) -> int:
             model_truth = iv
             p, r, ok = precision_recall(iv, truth)
             rows.append(dict(scene=s["name"], edge=0, mode="scan", precision=p, recall=r,
-                             solved=ok, seconds=secs, setup_seconds=0.0, refine_seconds=secs,
+                             solved=ok, shot_hit=shot_in_truth(iv, truth), seconds=secs,
+                             setup_seconds=0.0, refine_seconds=secs,
                              expansions=0, first_solution=None, us_per_expansion=None,
                              model_precision=1.0, model_recall=1.0, intervals=iv))
         for e in edges:
@@ -138,6 +158,7 @@ def run(args: argparse.Namespace) -> int:
                 search_s = res.seconds - res.setup_seconds - res.refine_seconds
                 rows.append(dict(
                     scene=s["name"], edge=e, mode=mode, precision=p, recall=r, solved=ok,
+                    shot_hit=shot_in_truth(res.intervals, truth),
                     seconds=res.seconds, setup_seconds=res.setup_seconds,
                     refine_seconds=res.refine_seconds, expansions=res.expansions,
                     first_solution=res.first_solution_expansions,
@@ -176,6 +197,7 @@ def summarise(rows, edges, modes, n_scenes, with_scan) -> list[dict]:
         firsts = [r["first_solution"] for r in sel if r["first_solution"] is not None]
         out.append(dict(
             edge=e, mode=m, solved=len(solved), scenes=len(sel),
+            shots_in_truth=sum(1 for r in sel if r["shot_hit"]),
             mean_precision_solved=(sum(r["precision"] for r in solved) / len(solved))
             if solved else 0.0,
             mean_recall=sum(r["recall"] for r in sel) / len(sel),
@@ -211,9 +233,9 @@ def machine_description() -> str:
 
 def markdown(rows, summary, machine, max_exp) -> str:
     lines = [f"Machine: {machine}; max {max_exp} expansions per run.", "",
-             "| edge | mode | solved | mean P (solved) | mean R | P / R vs model | s/scene (max) "
-             "| setup s | µs/expansion | expansions | 1st solution at |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| edge | mode | solved | mean P (solved) | mean R | shot in truth | P / R vs model "
+             "| s/scene (max) | setup s | µs/expansion | expansions | 1st solution at |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for s in summary:
         us = f"{s['us_per_expansion']:.0f}" if s["us_per_expansion"] else "–"
         fs = f"{s['mean_first_solution']:.0f}" if s["mean_first_solution"] else "–"
@@ -221,7 +243,8 @@ def markdown(rows, summary, machine, max_exp) -> str:
                if s["model_precision"] is not None and s["model_recall"] is not None else "–")
         lines.append(
             f"| {s['edge'] or '–'} | {s['mode']} | {s['solved']}/{s['scenes']} | "
-            f"{s['mean_precision_solved']:.2f} | {s['mean_recall']:.2f} | {mpr} | "
+            f"{s['mean_precision_solved']:.2f} | {s['mean_recall']:.2f} | "
+            f"{s['shots_in_truth']}/{s['scenes']} | {mpr} | "
             f"{s['seconds_per_scene']:.2f} ({s['max_seconds']:.2f}) | {s['setup_seconds']:.3f} | "
             f"{us} | {s['mean_expansions']:.0f} | {fs} |")
     lines += ["", "Per scene (P / R, seconds):", "",

@@ -4,7 +4,10 @@ The qualitative search (:mod:`planner.rebound`) tells *where* to look; this modu
 *exactly which* launch angles of a neighbourhood reach the target under the same physical
 model: parabolic flight under gravity, a bounce that splits the velocity into its normal and
 tangential parts (restitution on the normal, friction on the tangential part, paper Section 3.4),
-and a SLIDE contact when the bounce would be too weak to leave the surface.
+and a SLIDE contact when the bounce would be too weak to leave the surface. The bird is a disc
+of :data:`BIRD_RADIUS_PX` (obstacles dilated by it, the ground line being the plane its centre
+bounces on; see :meth:`PixelScene.from_representation`), chosen with the robust core of
+:mod:`planner.refine` by leave-one-scene-out cross-validation on the BTC scenes.
 
 Frames and units
 ----------------
@@ -30,11 +33,21 @@ from planner.zones import FLIGHT_FREE_TYPES, GROUND
 #: rows of ground appended below the image: "everything below the image is ground"
 GROUND_PAD = 24
 
-#: radius (px) of the bird disc in the numeric flight (0 = the point bird of the paper)
-BIRD_RADIUS_PX = 0.0
+#: radius (px) of the bird disc in the numeric flight (0 = the point bird of the paper);
+#: chosen by leave-one-scene-out cross-validation on the BTC scenes (benchmarks/RESULTS.md)
+BIRD_RADIUS_PX = 5.0
 
 #: contact model: "scale" (paper: v' = friction·w − restitution·u) or "disc" (Coulomb, spin)
 CONTACT_MODEL = "scale"
+
+#: dilation (px) of the ground for the bird's centre (see PixelScene.from_representation)
+GROUND_RADIUS_PX = 0.0
+
+#: a ray reaching the target slower than this fraction of the launch speed does not count
+MIN_HIT_SPEED_FRAC = 0.0
+
+#: rebounds allowed before the target is reached
+MAX_BOUNCES = 8
 
 
 def dilate_disc(mask: np.ndarray, radius: float) -> np.ndarray:
@@ -57,10 +70,12 @@ def dilate_disc(mask: np.ndarray, radius: float) -> np.ndarray:
 class PixelScene:
     """A per-pixel obstacle field for numeric flight, built once per representation.
 
-    ``solid`` (H+pad, W) bool: True where a point bird collides (any type but background,
-    sling and birds; the rows below the image are ground). ``normal`` (H+pad, W, 2) float32:
-    the outward unit normal in the **y-up** frame (n_x, n_y_up), from the smoothed obstacle
-    field, defined near every boundary. ``types`` (H+pad, W) uint8 type ids.
+    ``solid`` (H+pad, W) bool: True where the bird's centre collides — the obstacles (any
+    type but background, sling and birds; the rows below the image are ground) dilated by
+    ``bird_radius`` (the ground by ``ground_radius``). ``normal`` (H+pad, W, 2) float32: the
+    outward unit normal in the **y-up** frame (n_x, n_y_up), from the smoothed ``solid`` field
+    (so a disc meeting a corner is pushed away from the corner), defined near every boundary.
+    ``types`` (H+pad, W) uint8 type ids (not dilated).
     """
 
     solid: np.ndarray
@@ -68,6 +83,7 @@ class PixelScene:
     types: np.ndarray
     height: int = field(default=0)
     width: int = field(default=0)
+    bird_radius: float = field(default=0.0)
 
     def __post_init__(self) -> None:
         if self.solid.ndim != 2 or self.normal.shape != (*self.solid.shape, 2):
@@ -78,16 +94,22 @@ class PixelScene:
 
     @classmethod
     def from_representation(cls, representation: np.ndarray, *,
-                            bird_radius: float | None = None) -> PixelScene:
+                            bird_radius: float | None = None,
+                            ground_radius: float | None = None) -> PixelScene:
         """Build from an (H, W, 3) uint8 representation (channel 0 type id).
 
         ``bird_radius`` (px, default :data:`BIRD_RADIUS_PX`): the bird is a disc of that radius,
-        so the obstacles are dilated by it (the configuration space of the disc's centre) and a
-        ray — the centre — collides where the disc would touch an obstacle. 0 = a point bird.
+        so every obstacle but the ground is dilated by it (the configuration space of the
+        disc's centre): a ray — the centre — collides where the disc would touch the obstacle,
+        and cannot pass a gap narrower than the disc's diameter. ``ground_radius`` (px, default
+        :data:`GROUND_RADIUS_PX`) does the same for the ground (type 1 and the rows below the
+        image); 0 = the ground line is where the centre bounces. 0 and 0 = the point bird.
         """
         r = BIRD_RADIUS_PX if bird_radius is None else float(bird_radius)
-        if not r >= 0:
-            raise ValueError(f"expected bird_radius >= 0 px, got {bird_radius}")
+        rg = GROUND_RADIUS_PX if ground_radius is None else float(ground_radius)
+        if not (r >= 0 and rg >= 0):
+            raise ValueError(f"expected bird_radius, ground_radius >= 0 px, got {bird_radius}, "
+                             f"{ground_radius}")
         if representation.ndim != 3 or representation.shape[2] < 1:
             raise ValueError(f"expected an (H, W, 3) representation, got {representation.shape}")
         types = representation[..., 0].astype(np.uint8)
@@ -95,8 +117,8 @@ class PixelScene:
         pad = np.full((GROUND_PAD, w), GROUND, np.uint8)
         types = np.vstack([types, pad])
         solid = ~np.isin(types, FLIGHT_FREE_TYPES)
-        if r > 0:
-            solid = dilate_disc(solid, r)
+        ground = types == GROUND
+        solid = dilate_disc(solid & ~ground, r) | dilate_disc(ground, rg)
         # Outward normal = minus the gradient of a smoothed solid field; y-up flips the row axis.
         field_ = cv2.GaussianBlur(solid.astype(np.float32), (0, 0), 1.5,
                                   borderType=cv2.BORDER_REPLICATE)
@@ -107,7 +129,8 @@ class PixelScene:
         normal = np.zeros((*types.shape, 2), np.float32)
         normal[..., 0] = np.where(ok, nx / np.where(ok, norm, 1), 0.0)
         normal[..., 1] = np.where(ok, ny_up / np.where(ok, norm, 1), 1.0)
-        return cls(solid=solid, normal=normal, types=types, height=h, width=w)
+        return cls(solid=solid, normal=normal, types=types, height=h, width=w,
+                   bird_radius=r)
 
 
 @dataclass(frozen=True)
@@ -140,7 +163,7 @@ def fly_fan(
     target_mask: np.ndarray,
     *,
     step_px: float = 2.0,
-    max_bounces: int = 8,
+    max_bounces: int = MAX_BOUNCES,
     slide_hop_px: float = 1.5,
     min_speed_frac: float = 0.02,
     record_turns: bool = False,
@@ -148,12 +171,15 @@ def fly_fan(
     max_path_px: float = 5000.0,
     max_contacts: int = 600,
     contact: str = CONTACT_MODEL,
+    min_hit_speed_frac: float = MIN_HIT_SPEED_FRAC,
 ) -> FanResult:
     """Fly every launch angle of ``angles_deg`` (degrees CCW from +x, y up) from ``origin``.
 
     ``origin`` is in image px (y down). ``target_mask`` (H+pad, W) bool marks the target's
     pixels: a ray that enters one has hit. A ray dies when it leaves the image left or right,
-    after ``max_bounces`` rebounds, or when its speed drops below ``min_speed_frac·velocity``.
+    after ``max_bounces`` rebounds, or when its speed drops below ``min_speed_frac·velocity``;
+    a ray entering the target slower than ``min_hit_speed_frac·velocity`` stops without a hit.
+    ``contact``: "scale" (below) or "disc" (a rigid disc with Coulomb friction and spin).
     Above the image is free air (the game lets birds leave the top of the screen).
 
     The contact model (y-up, n the outward unit normal at the contact pixel, v = u + w with
@@ -209,7 +235,8 @@ def fly_fan(
         y[idx[free]] = ny_[free]
         vx[idx[free]] = vxi[free]
         vy[idx[free]] = nvy[free]
-        hit[idx[is_target]] = True
+        # too slow a touch does not kill the pig (and the bird stops there)
+        hit[idx[is_target]] = speed[is_target] >= min_hit_speed_frac * velocity
         hit_speed[idx[is_target]] = speed[is_target]
         dead = out | is_target
         if np.any(is_solid):

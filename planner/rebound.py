@@ -400,10 +400,17 @@ class SearchParams:
     merge_within_sector: bool = False  # only merge inside a launch sector (keeps them apart)
     round_sectors: int = 0  # sectors served per round by fair share (0 = all: round-robin)
     share_penalty: float = 0.5  # px of priority per expansion a sector has already spent
+    # numeric refinement's model (None = planner.flight.BIRD_RADIUS_PX / planner.refine.CORE_DEG;
+    # 0 and 0 = the paper's point bird keeping every hitting angle)
+    bird_radius: float | None = None  # px, the bird disc (obstacles but the ground dilated)
+    core_deg: float | None = None  # keep angles whose ±core_deg neighbours also hit
 
     def __post_init__(self) -> None:
         if self.max_bounces < 0 or self.goal_radius < 0 or self.min_speed_frac < 0:
             raise ValueError(f"search parameters must be non-negative: {self}")
+        if (self.bird_radius is not None and self.bird_radius < 0) or (
+                self.core_deg is not None and self.core_deg < 0):
+            raise ValueError(f"bird_radius and core_deg must be non-negative: {self}")
 
 
 class _Search:
@@ -976,12 +983,15 @@ def plan_rebounds(
     intervals = qual
     t_ref = 0.0
     if refine and sols:
+        from planner.flight import PixelScene
         from planner.refine import refine_solutions
 
         t0 = time.monotonic()
-        intervals, sols = refine_solutions(rep, (ox, oy), (tx, ty), velocity, gravity,
-                                           restitution, friction, int(target_type), sols,
-                                           deadline=deadline)
+        ref_kw = {} if params.core_deg is None else {"core_deg": params.core_deg}
+        intervals, sols = refine_solutions(
+            rep, (ox, oy), (tx, ty), velocity, gravity, restitution, friction,
+            int(target_type), sols, deadline=deadline,
+            scene=PixelScene.from_representation(rep, bird_radius=params.bird_radius), **ref_kw)
         t_ref = time.monotonic() - t0
     vis = np.array([grid.centre(r, c) for r, c in visited], np.float64).reshape(-1, 2)
     return PlanResult(

@@ -17,17 +17,41 @@ import time
 import cv2
 import numpy as np
 
-from planner.flight import PixelScene, fly_fan
+from planner.flight import PixelScene, dilate_disc, fly_fan
 
 #: how far around a qualitative interval the fan is flown, and how far it grows per round (deg)
 MARGIN_DEG = 2.0
+
+#: robust core: a launch angle counts only if the angles this far (deg) on both sides hit too
+#: (chosen by leave-one-scene-out cross-validation on the BTC scenes, benchmarks/RESULTS.md)
+CORE_DEG = 0.2
+
+
+def robust_core(hit: np.ndarray, k: int) -> np.ndarray:
+    """(n,) bool: samples of a lattice whose ``k`` neighbours on each side also hit (the ends
+    of the lattice never qualify when ``k`` > 0).
+
+    >>> robust_core(np.array([0, 1, 1, 1, 1, 0, 1], bool), 1).astype(int).tolist()
+    [0, 0, 1, 1, 0, 0, 0]
+    """
+    hit = np.asarray(hit, bool)
+    out = hit.copy()
+    for j in range(1, k + 1):
+        if j >= hit.size:
+            return np.zeros_like(hit)
+        out[j:] &= hit[:-j]
+        out[:-j] &= hit[j:]
+        out[:j] = False
+        out[-j:] = False
+    return out
 
 
 def target_mask(scene: PixelScene, target: tuple[float, float], target_type: int,
                 dilate_px: int = 2) -> np.ndarray:
     """(H+pad, W) bool: the pixels of the object of ``target_type`` at (or nearest to, within
-    12 px) the target point, grown by ``dilate_px`` (the bird is not a point); a disc of
-    radius 5 px if there is no such object."""
+    12 px) the target point (a disc of radius 5 px if there is no such object), grown by the
+    scene's ``bird_radius`` (a disc: the bird's centre is there when the bird disc touches the
+    target) or, for a point bird, by a ``dilate_px`` square."""
     h, w = scene.types.shape
     tx, ty = int(round(target[0])), int(round(target[1]))
     same = (scene.types == target_type).astype(np.uint8)
@@ -44,7 +68,9 @@ def target_mask(scene: PixelScene, target: tuple[float, float], target_type: int
     else:
         yy, xx = np.ogrid[:h, :w]
         mask = (xx - tx) ** 2 + (yy - ty) ** 2 <= 25
-    if dilate_px > 0:
+    if scene.bird_radius > 0:
+        mask = dilate_disc(mask, scene.bird_radius)
+    elif dilate_px > 0:
         k = 2 * dilate_px + 1
         mask = cv2.dilate(mask.astype(np.uint8), np.ones((k, k), np.uint8)) > 0
     return mask
@@ -88,8 +114,12 @@ def refine_intervals(
     max_grow: int = 6,
     deadline: float | None = None,
     scene: PixelScene | None = None,
+    core_deg: float = CORE_DEG,
 ) -> list[tuple[float, float]]:
-    """Launch intervals inside (widened) ``candidates`` whose numeric flight hits the target."""
+    """Launch intervals inside (widened) ``candidates`` whose numeric flight hits the target.
+
+    Only the robust core of each run of hits is kept: an angle whose neighbours ``core_deg``
+    away on both sides (on the lattice) hit as well; ``core_deg=0`` keeps every hit."""
     scene = scene or PixelScene.from_representation(representation)
     mask = target_mask(scene, target, target_type)
     inv = 1.0 / step_deg
@@ -121,6 +151,17 @@ def refine_intervals(
             break
     ks = np.array(sorted(done), np.int64)
     hits = np.array([done[k] for k in ks.tolist()], bool)
+    kc = int(round(core_deg * inv))
+    if kc > 0:
+        # neighbours must be consecutive lattice points that were flown
+        contiguous = np.zeros(ks.size, bool)
+        contiguous[1:] = np.diff(ks) == 1
+        runs = np.cumsum(~contiguous)  # id of each contiguous flown block
+        core = np.zeros_like(hits)
+        for rid in np.unique(runs):
+            sel = runs == rid
+            core[sel] = robust_core(hits[sel], kc)
+        hits = core
     return runs_to_intervals(ks * step_deg, hits, step_deg, gap_deg)
 
 

@@ -77,6 +77,8 @@ RECHECK_STEP_DEG = 0.05
 RECHECK_MARGIN_DEG = 0.5
 #: ... for at most this many intervals, widest first.
 RECHECK_MAX_INTERVALS = 6
+REBOUND_RESTITUTION = 0.43
+REBOUND_FRICTION = 0.5
 
 
 class StrategyError(ValueError):
@@ -577,8 +579,9 @@ def _rebound(
         # the planner may overrun its deadline a little (refinement): give it 90 % of the share
         deadline = now + 0.9 * (search_end - now) / (len(targets) - k)
         try:
-            result = planner(rep, origin, target.point, v_mid, gravity=g, edge=edge,
-                             deadline=deadline, target_type=_type_of(target))
+            result = planner(rep, origin, target.point, v_mid, gravity=g,
+                             restitution=REBOUND_RESTITUTION, friction=REBOUND_FRICTION,
+                             edge=edge, deadline=deadline, target_type=_type_of(target))
         except ValueError as exc:  # PlanError: origin/target outside the representation, ...
             log.append(f"{target.label()}: rebound planner refused ({exc})")
             continue
@@ -664,7 +667,7 @@ class _OwnSpeedCheck:
         for v in np.unique(speeds[flyable]):
             sel = flyable & (speeds == v)
             res = fly_fan(self.scene, self.origin, angles[sel], float(v), self.gravity,
-                          0.4, 0.4, mask)
+                          REBOUND_RESTITUTION, REBOUND_FRICTION, mask)
             hit[np.nonzero(sel)[0]] = res.hit
         out = []
         k = 0

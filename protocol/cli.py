@@ -2,7 +2,7 @@
 
 ::
 
-    cornershot serve [--host 127.0.0.1] [--port 2004] (--replay DIR | --levels PATH...)
+    cornershot serve [--host 127.0.0.1] [--port 2004] [--replay DIR | --levels [PATH...]]
                      [--time-limit MIN] [--round N] [--dialect aibirds|sciencebirds]
                      [--shot-log FILE]
 """
@@ -21,11 +21,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=2004, help="TCP port (default 2004; 0 = any)")
-    src = p.add_mutually_exclusive_group(required=True)
+    src = p.add_mutually_exclusive_group()
     src.add_argument("--replay", metavar="DIR",
                      help="serve the PNG screenshots in DIR (sorted by name) as levels 1..N")
-    src.add_argument("--levels", nargs="+", metavar="PATH",
-                     help="Science Birds level XML files or folders, played by the simulator")
+    src.add_argument("--levels", nargs="*", metavar="PATH", default=None,
+                     help="Science Birds level XML files or folders, played by the simulator "
+                          "(default, also with neither option: the bundled fixtures/levels)")
     p.add_argument("--time-limit", type=float, metavar="MIN", default=None,
                    help="round time limit in minutes: then termination replies (0xFF), "
                         "clients dropped 3 minutes later")
@@ -71,17 +72,22 @@ def serve(args: argparse.Namespace) -> int:
                 f"--levels needs the simulator (simulator.levels.load_levels and "
                 f"simulator.backend.SimulatorBackend), which cannot be imported: {exc}"
             )
+        paths = args.levels
+        if not paths:  # neither option, or --levels with no paths: the bundled levels
+            paths = importlib.import_module("simulator.levels").bundled_level_paths()
         try:
-            levels = load_levels(args.levels)
+            levels = load_levels(paths)
         except (ValueError, OSError) as exc:  # LevelError is a ValueError
             return _fail(f"cannot load levels: {exc}")
         if not levels:
-            return _fail(f"no levels found in {' '.join(args.levels)}")
+            return _fail(f"no levels found in {' '.join(map(str, paths))}")
 
         def factory():  # noqa: ANN202
             return SimulatorBackend(levels)
 
         what = f"simulating {len(levels)} level(s)"
+        if not args.levels:
+            what += " (the bundled levels)"
     try:
         server = GameServer(factory, host=args.host, port=args.port,
                             time_limit_min=args.time_limit, round_id=args.round,

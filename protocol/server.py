@@ -320,8 +320,6 @@ class GameServer:
         except Exception as exc:  # a bug here must cost one connection, never the server
             log.exception("client %s: unexpected error %r; closing the connection", name, exc)
         finally:
-            with self._lock:
-                self._conns.pop(sock, None)
             try:
                 sock.close()
             except OSError:
@@ -331,6 +329,10 @@ class GameServer:
                     backend.close()
                 except Exception as exc:
                     log.warning("client %s: backend.close() failed: %r", name, exc)
+            # Last: stop() joins the threads it finds here, so a connection leaves only once
+            # its backend is closed (else stop() could return before backend.close()).
+            with self._lock:
+                self._conns.pop(sock, None)
 
     # ----------------------------------------------------------------------- dispatch
     def _n_levels(self, backend: GameBackend) -> int:

@@ -75,6 +75,17 @@ def _check_finite(name: str, value: float) -> None:
         raise ValueError(f"{name} must be finite, got {value!r}")
 
 
+def _check_finite_fields(obj: object, *names: str) -> None:
+    """Every named attribute of ``obj`` is a finite number (the checks of ``__post_init__``)."""
+    for name in names:
+        _check_finite(name, getattr(obj, name))
+
+
+def _check_one_of(what: str, value: str, choices: tuple[str, ...]) -> None:
+    if value not in choices:
+        raise ValueError(f"{what} must be one of {', '.join(choices)}, got {value!r}")
+
+
 @dataclass(frozen=True)
 class Camera:
     """The level's camera: centre (x, y) and width limits, all world units."""
@@ -85,8 +96,7 @@ class Camera:
     max_width: float
 
     def __post_init__(self) -> None:
-        for name in ("x", "y", "min_width", "max_width"):
-            _check_finite(name, getattr(self, name))
+        _check_finite_fields(self, "x", "y", "min_width", "max_width")
         if not 0 < self.min_width <= self.max_width:
             raise ValueError(
                 f"camera widths must satisfy 0 < minWidth <= maxWidth, got "
@@ -107,16 +117,9 @@ class Block:
     line: int = 0
 
     def __post_init__(self) -> None:
-        if self.type not in BLOCK_TYPES:
-            raise ValueError(
-                f"block type must be one of {', '.join(BLOCK_TYPES)}, got {self.type!r}"
-            )
-        if self.material not in MATERIALS:
-            raise ValueError(
-                f"material must be one of {', '.join(MATERIALS)}, got {self.material!r}"
-            )
-        for name in ("x", "y", "rotation"):
-            _check_finite(name, getattr(self, name))
+        _check_one_of("block type", self.type, BLOCK_TYPES)
+        _check_one_of("material", self.material, MATERIALS)
+        _check_finite_fields(self, "x", "y", "rotation")
 
 
 @dataclass(frozen=True)
@@ -130,10 +133,8 @@ class Pig:
     line: int = 0
 
     def __post_init__(self) -> None:
-        if self.type not in PIG_TYPES:
-            raise ValueError(f"pig type must be one of {', '.join(PIG_TYPES)}, got {self.type!r}")
-        for name in ("x", "y", "rotation"):
-            _check_finite(name, getattr(self, name))
+        _check_one_of("pig type", self.type, PIG_TYPES)
+        _check_finite_fields(self, "x", "y", "rotation")
 
 
 @dataclass(frozen=True)
@@ -146,8 +147,7 @@ class TNT:
     line: int = 0
 
     def __post_init__(self) -> None:
-        for name in ("x", "y", "rotation"):
-            _check_finite(name, getattr(self, name))
+        _check_finite_fields(self, "x", "y", "rotation")
 
 
 @dataclass(frozen=True)
@@ -163,8 +163,7 @@ class Platform:
     line: int = 0
 
     def __post_init__(self) -> None:
-        for name in ("x", "y", "rotation", "scale_x", "scale_y"):
-            _check_finite(name, getattr(self, name))
+        _check_finite_fields(self, "x", "y", "rotation", "scale_x", "scale_y")
         if self.scale_x <= 0 or self.scale_y <= 0:
             raise ValueError(f"scaleX and scaleY must be > 0, got {self.scale_x}, {self.scale_y}")
 
@@ -195,8 +194,7 @@ class Level:
         if not self.birds:
             raise ValueError("a level needs at least one bird")
         for bird in self.birds:
-            if bird not in BIRD_TYPES:
-                raise ValueError(f"bird type must be one of {', '.join(BIRD_TYPES)}, got {bird!r}")
+            _check_one_of("bird type", bird, BIRD_TYPES)
         for v in self.slingshot:
             _check_finite("slingshot", v)
 

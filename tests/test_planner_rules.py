@@ -16,7 +16,7 @@ import cv2
 import numpy as np
 import pytest
 
-from planner.rebound import merge_intervals, plan_rebounds
+from planner.rebound import SearchParams, merge_intervals, plan_rebounds
 from planner.zones import GROUND, HILL, PIG
 
 W, H = 420, 240
@@ -183,7 +183,10 @@ def test_exact_truth_is_a_rebound_problem(scene):
 
 def test_refined_plan_matches_the_exact_intervals(scene):
     name, rep, pig, truth = scene
-    res = plan_rebounds(rep, ORIGIN, pig, V, G, REST, FRIC, edge=8, max_expansions=15000)
+    # the exact tracer flies a point bird, so refine with the point model (no disc, no core)
+    point = SearchParams(bird_radius=0.0, core_deg=0.0)
+    res = plan_rebounds(rep, ORIGIN, pig, V, G, REST, FRIC, edge=8, max_expansions=15000,
+                        params=point)
     ov = overlap(res.intervals, truth)
     assert ov > 0, f"{name}: {res.intervals} misses {truth}"
     assert ov / length(truth) >= 0.6, f"{name}: recall {ov / length(truth):.2f}"

@@ -207,6 +207,30 @@ def test_each_connection_gets_its_own_backend_and_close_is_called(game: Game) ->
     assert len(game.backends) == 2 and all(bk.closed for bk in game.backends)
 
 
+def test_stop_waits_for_a_slow_backend_close_after_the_client_hung_up() -> None:
+    # The connection thread sees EOF and closes its backend; stop() must wait for that, even
+    # when the client left first (the race that once made the test above flaky).
+    import threading
+    import time
+
+    closed = threading.Event()
+
+    class SlowClose(StaticBackend):
+        def close(self) -> None:
+            time.sleep(0.3)
+            super().close()
+            closed.set()
+
+    server = GameServer(lambda: SlowClose(IMAGE), port=0).start()
+    try:
+        with AgentClient(port=server.address[1], timeout=5) as c:
+            assert c.get_game_state() is GameState.PLAYING
+        time.sleep(0.05)  # the server thread is now inside backend.close()
+    finally:
+        server.stop()
+    assert closed.is_set()
+
+
 def test_client_without_server_is_a_clear_connection_error() -> None:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

@@ -7,6 +7,8 @@ import os
 import signal
 import subprocess
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -104,24 +106,41 @@ def test_serve_replay_bad_folder(capsys, tmp_path) -> None:
     assert "expected PNG files" in capsys.readouterr().err
 
 
-def test_cornershot_serve_replay_end_to_end(shots_dir: Path) -> None:
+@contextmanager
+def serving(*args: str) -> Iterator[int]:
+    """``cornershot serve --port 0 ARGS…`` as a child process; yields its port, then Ctrl-C
+    (which must exit 0)."""
     exe = Path(sys.executable).parent / "cornershot"
     cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "agent.cli"]
     proc = subprocess.Popen(
-        [*cmd, "serve", "--replay", str(shots_dir), "--port", "0", "--round", "3"],
+        [*cmd, "serve", "--port", "0", *args],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         env={**os.environ, "PYTHONUNBUFFERED": "1"},
     )
     try:
         line = proc.stdout.readline()
         assert "on 127.0.0.1:" in line, line + proc.stderr.read()
-        port = int(line.split("127.0.0.1:")[1].split()[0])
-        with AgentClient(port=port, timeout=5) as c:
-            assert c.configure(7) == (3, 0, 4)
-            assert np.array_equal(c.do_screenshot()[0, 0], [200, 0, 0])
+        yield int(line.split("127.0.0.1:")[1].split()[0])
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(10) == 0
+        assert proc.wait(30) == 0
     finally:
         if proc.poll() is None:
             proc.kill()
-            proc.wait(5)
+            proc.wait(10)
+
+
+def test_cornershot_serve_replay_end_to_end(shots_dir: Path) -> None:
+    with serving("--replay", str(shots_dir), "--round", "3") as port:
+        with AgentClient(port=port, timeout=5) as c:
+            assert c.configure(7) == (3, 0, 4)
+            assert np.array_equal(c.do_screenshot()[0, 0], [200, 0, 0])
+
+
+def test_cornershot_serve_with_no_source_plays_the_bundled_levels_end_to_end() -> None:
+    from simulator.levels import bundled_level_paths
+
+    with serving() as port:
+        with AgentClient(port=port, timeout=30) as c:
+            assert c.configure(7) == (1, 0, len(bundled_level_paths()))
+            assert c.load_level(1) and c.get_game_state() is GameState.PLAYING
+            assert c.do_screenshot().shape == (480, 840, 3)

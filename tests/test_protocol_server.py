@@ -103,7 +103,7 @@ def test_unknown_mids_get_one_err_byte_each(server: GameServer) -> None:
 
 def test_random_byte_streams_never_crash_the_server(server: GameServer) -> None:
     rng = random.Random(20261213)
-    deadline = time.monotonic() + 15.0  # bounded in time as well as count
+    deadline = time.monotonic() + 60.0  # bounded in time as well as count (a hang, not speed)
     streams = [bytes(rng.randrange(256) for _ in range(rng.randrange(1, 1500)))
                for _ in range(40)]
     # every MID followed by garbage, and the shapes that need care
@@ -119,7 +119,7 @@ def test_random_byte_streams_never_crash_the_server(server: GameServer) -> None:
     with AgentClient(port=server.address[1], timeout=5) as c:
         assert c.get_game_state() is GameState.PLAYING
         assert np.array_equal(c.do_screenshot(), IMAGE)
-    for _ in range(50):
+    for _ in range(200):  # threads leave after closing their backend: generous under load
         if len(server._conns) <= 1:
             break
         time.sleep(0.05)

@@ -192,3 +192,75 @@ def test_sim_and_render_commands_write_frames_outcome_and_truth(tmp_path) -> Non
     assert outcome["state"] == "WON" and outcome["pigs_left"] == 0 and outcome["score"] >= 5000
     assert outcome["frames"] == len(list(out.glob("frame_*.png"))) >= 2
     assert main(["sim", str(level), "--shot", "6.1"]) == 2  # --shot needs --out
+
+
+def test_a_safe_shot_replies_once_the_world_rests_on_simulated_time(
+        open_pig: SimulatorBackend, monkeypatch: pytest.MonkeyPatch) -> None:
+    import time
+
+    def no_wall_clock() -> float:
+        raise AssertionError("the simulator read the wall clock")
+
+    shot = _aim(open_pig, (_pig_px(open_pig)[0] - 30, _pig_px(open_pig)[1]))  # short: a miss
+    results = []
+    for speed in (1, 50):
+        open_pig.restart_level()
+        assert open_pig.set_simulation_speed(speed)
+        t0 = open_pig._world.time
+        with monkeypatch.context() as m:
+            for name in ("time", "monotonic", "perf_counter"):
+                m.setattr(time, name, no_wall_clock)
+            assert open_pig.shoot(shot)  # safe: returns only when everything rests
+        world = open_pig._world
+        assert world.is_stable() and not open_pig._pending
+        assert world.time - t0 > 1.0  # the flight and the settling were simulated
+        results.append((world.time - t0, world.score, open_pig.screenshot().tobytes()))
+    assert results[0] == results[1]  # the speed setting changes nothing
+
+
+@pytest.mark.parametrize("dialect", ["aibirds", "sciencebirds"])
+def test_ground_truth_61_to_64_over_the_server(dialect: str) -> None:
+    from protocol.client import AgentClient
+    from protocol.server import GameServer
+
+    path = next(p for p in bundled_level_paths() if p.stem.startswith("std_02"))
+    level = load_level(path)
+    with GameServer(lambda: SimulatorBackend([level]), port=0, dialect=dialect) as server:
+        with AgentClient(*server.address, timeout=30, dialect=dialect) as client:
+            image = client.do_screenshot()
+            exact = client.get_ground_truth_without_screenshot()  # 62
+            shown, with_image = client.get_ground_truth_with_screenshot()  # 61
+            noisy = client.get_ground_truth_without_screenshot(noisy=True)  # 64
+            noisy_shown, noisy_with = client.get_ground_truth_with_screenshot(noisy=True)  # 63
+    assert np.array_equal(shown, image) and np.array_equal(noisy_shown, image)
+    assert with_image == exact
+    assert exact == json.loads(SimulatorBackend([level]).ground_truth())
+    features = exact[0]["features"]
+    assert exact[0]["type"] == "FeatureCollection"
+    assert features[0]["properties"]["label"] == "Ground"
+    assert all(f["type"] == "Feature" for f in features)
+    kinds = [f["properties"].get("type") for f in features]
+    assert kinds.count("pig") == len(level.pigs)
+    for truth in (noisy, noisy_with):
+        moved = truth[0]["features"]
+        assert [f["properties"]["label"] for f in moved] == [
+            f["properties"]["label"] for f in features]
+        assert moved != features  # blocks jittered …
+        for a, b in zip(moved, features):
+            if a["geometry"]:
+                d = np.abs(np.asarray(a["geometry"]["coordinates"][0], float)
+                           - np.asarray(b["geometry"]["coordinates"][0], float))
+                assert d.max() <= 2  # … by at most 2 px
+
+
+def test_sim_and_render_name_the_broken_line_and_exit_non_zero(tmp_path, caplog) -> None:
+    from agent.cli import main
+
+    bad = tmp_path / "typo.xml"
+    bad.write_text(OPEN_PIG.replace("<Pig ", "<Pgi "))
+    for argv in (["render", str(bad), "-o", str(tmp_path / "x.png")],
+                 ["sim", str(bad), "--shot", "30", "--out", str(tmp_path / "run")]):
+        caplog.clear()
+        assert main(argv) == 1
+        assert f"{bad}:3: <Pgi> unknown game object" in caplog.text
+    assert not (tmp_path / "x.png").exists() and not (tmp_path / "run").exists()

@@ -158,3 +158,19 @@ def test_bundled_level_paths_are_the_repo_fixtures(repo_dir: Path) -> None:
     assert paths == sorted((repo_dir / "fixtures" / "levels").glob("*.xml"))
     for level in load_levels(paths):
         assert level.pigs
+
+
+def test_bundled_levels_each_carry_the_note_of_what_solves_them() -> None:
+    paths = bundled_level_paths()
+    btc = [p for p in paths if p.stem.startswith("btc_")]
+    assert len(btc) >= 8 and len(paths) > len(btc)  # behind-the-corner and ordinary ones
+    for path in paths:
+        text = path.read_text()
+        notes = " ".join(text[i + 4:text.index("-->", i)] for i in
+                         [k for k in range(len(text)) if text.startswith("<!--", k)])
+        if path in btc:
+            assert "solved by: rebound" in notes, path.name
+            assert "no direct shot" in notes, path.name
+        else:
+            assert "won by launch" in notes, path.name
+        assert f"cornershot sim fixtures/levels/{path.name} --sweep" in notes, path.name

@@ -195,5 +195,21 @@ def test_vision_finds_the_rendered_sling_and_pigs(backend: SimulatorBackend) -> 
     expected = _pig_centres_from_world(backend)
     assert len(scene.pigs) == len(expected)
     for ex, ey, _ in expected:
-        assert min(np.hypot(p.x - ex, p.y - ey) for p in scene.pigs) <= 2.5
+        assert min(np.hypot(p.x - ex, p.y - ey) for p in scene.pigs) <= 2
     assert scene.bird_on_sling == "red"
+
+
+@pytest.mark.parametrize("path", bundled_level_paths(), ids=lambda p: p.stem)
+def test_vision_finds_sling_and_pigs_of_every_bundled_level_within_2_px(path) -> None:
+    try:
+        pipeline = importlib.import_module("vision.pipeline")
+    except ModuleNotFoundError:
+        pytest.skip("vision.pipeline is not there yet")
+    b = SimulatorBackend([load_level(path)])
+    scene = pipeline.analyse(b.screenshot())
+    assert scene.sling is not None, scene.reason
+    assert all(abs(g - w) <= 2 for g, w in zip(scene.sling.box, b.sling_box())), scene.sling
+    expected = _pig_centres_from_world(b)
+    assert len(scene.pigs) == len(expected)
+    for ex, ey, _ in expected:
+        assert min(np.hypot(p.x - ex, p.y - ey) for p in scene.pigs) <= 2

@@ -231,3 +231,30 @@ def test_launch_from_a_given_origin_without_waiting() -> None:
     world.run_until_stable()
     assert world.trajectory[0] == (-3.0, -2.0)
     assert world.pigs_left == 0                   # dropped straight onto the pig
+
+
+def _rebound_ratio(objects: str, bird: str) -> float:
+    """A bird dropped 1.5 units onto ``objects`` (or the ground): rebound / impact speed."""
+    world = World(make_level(objects + '<Pig type="BasicSmall" x="16" y="-3.275" />', (bird,)))
+    world.run_until_stable(10.0)
+    top = -3.5 + (0.6 if objects else 0.0)  # the ground, or a RectBig lying on it
+    world.launch((0.0, 0.0), G_BIRD, origin=(2.0, top + 1.5), require_stable=False)
+    body = next(s.body for s, o in world._by_shape.items() if o.kind == "bird")
+    down = up = 0.0
+    for _ in range(80):  # the fall, the bounce and its apex
+        world.step()
+        down, up = min(down, body.velocity.y), max(up, body.velocity.y)
+    return up / -down
+
+
+def test_bounciness_mixes_as_unity_the_larger_of_the_two() -> None:
+    # Unity: restitution max(e1, e2). The ground has 0: a bird keeps its own bounciness.
+    assert _rebound_ratio("", "BirdRed") == pytest.approx(0.43, abs=0.03)
+    assert _rebound_ratio("", "BirdYellow") == pytest.approx(0.16, abs=0.02)
+    # Wood has 0, so wood under a yellow bird (0.16) still gives 0.16 (a mean would give 0.08,
+    # a product or min 0); ice (0.2) gives more than the bird's own.
+    block = '<Block type="RectBig" material="{}" x="2" y="-3.3" rotation="0" />'
+    on_wood = _rebound_ratio(block.format("wood"), "BirdYellow")
+    on_ice = _rebound_ratio(block.format("ice"), "BirdYellow")
+    assert on_wood == pytest.approx(0.16, abs=0.02)
+    assert on_ice > on_wood + 0.02
