@@ -81,6 +81,54 @@ class FallbackPlan:
         }
 
 
+def plan_at(
+    release: tuple[int, int],
+    focus: tuple[int, int],
+    launch_angle_deg: float,
+    *,
+    target: tuple[float, float] | None,
+    method: str,
+    reason: str,
+    target_kind: str | None = None,
+    interval_deg: tuple[float, float] | None = None,
+    tap_ms: int = 0,
+    decision_s: float = 0.0,
+) -> FallbackPlan:
+    """A :class:`FallbackPlan` for the drag from ``focus`` to ``release`` (screen px, y down):
+    ``dx, dy`` = release − focus; ``target_kind`` defaults to "pig" with a target, else
+    "structure". The one place the agent's own shots (default, arc, fan, sweep) are built.
+
+    >>> p = plan_at((10, 40), (100, 20), 12.5, target=None, method="sweep", reason="r")
+    >>> p.dx, p.dy, p.target_kind
+    (-90, 20, 'structure')
+    """
+    return FallbackPlan(
+        target=target,
+        target_kind=target_kind or ("pig" if target is not None else "structure"),
+        method=method,
+        interval_deg=interval_deg,
+        launch_angle_deg=launch_angle_deg,
+        focus=focus,
+        release=release,
+        dx=release[0] - focus[0],
+        dy=release[1] - focus[1],
+        tap_ms=tap_ms,
+        reason=reason,
+        decision_s=decision_s,
+    )
+
+
+def plan_from_release(sling: tuple[int, int, int, int], release: tuple[int, int],
+                      **fields: Any) -> FallbackPlan:
+    """:func:`plan_at` from the sling's reference point (rounded to whole px) to ``release``,
+    at the launch angle of that integer release point (degrees CCW from +x, y up)."""
+    from planner.trajectory import reference_point, release_angle
+
+    rx, ry = reference_point(sling)
+    focus = (int(round(rx)), int(round(ry)))
+    return plan_at(release, focus, release_angle(sling, release), **fields)
+
+
 def sling_box(scene: Any) -> tuple[int, int, int, int] | None:
     """The scene's sling as a plain ``(x, y, w, h)`` tuple in screen px, or ``None``."""
     sling = getattr(scene, "sling", None)
@@ -116,19 +164,8 @@ def default_plan(scene: Any, reason: str, angle_deg: float = DEFAULT_ANGLE_DEG) 
     if pigs:
         pig = max(pigs, key=lambda p: getattr(p, "x", 0))
         target = (float(pig.x), float(pig.y))
-    return FallbackPlan(
-        target=target,
-        target_kind="pig" if target else "structure",
-        method="default",
-        interval_deg=None,
-        launch_angle_deg=angle_deg,
-        focus=focus,
-        release=release,
-        dx=release[0] - focus[0],
-        dy=release[1] - focus[1],
-        tap_ms=0,
-        reason=f"fallback: {reason}",
-    )
+    return plan_at(release, focus, angle_deg, target=target, method="default",
+                   reason=f"fallback: {reason}")
 
 
 def _mark_fallback(plan: Any, why: str) -> Any:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from agent.decider import FallbackPlan, sling_box
+from agent.decider import FallbackPlan, plan_from_release, sling_box
 
 
 def model_arcs(scene: Any) -> list[FallbackPlan]:
@@ -23,15 +23,14 @@ def model_arcs(scene: Any) -> list[FallbackPlan]:
     >>> [(p.method, round(p.launch_angle_deg)) for p in plans]
     [('arc', 18), ('arc', 69)]
     """
-    from planner.trajectory import TrajectoryModel, reference_point, release_angle, release_point
+    from planner.trajectory import TrajectoryModel, reference_point, release_point
 
     sling = sling_box(scene)
     pigs = list(getattr(scene, "pigs", ()) or ())
     if sling is None or not pigs:
         return []
     model = TrajectoryModel()
-    rx, ry = reference_point(sling)
-    focus = (int(round(rx)), int(round(ry)))
+    rx, _ = reference_point(sling)
     plans: list[FallbackPlan] = []
     for pig in sorted(pigs, key=lambda p: abs(p.x - rx)):
         try:
@@ -39,18 +38,9 @@ def model_arcs(scene: Any) -> list[FallbackPlan]:
         except Exception:  # an unreachable pig has no arc
             continue
         for k, angle in enumerate(angles):
-            release = release_point(sling, angle, nearest=True)
-            plans.append(FallbackPlan(
-                target=(float(pig.x), float(pig.y)),
-                target_kind="pig",
-                method="arc",
-                interval_deg=None,
-                launch_angle_deg=release_angle(sling, release),
-                focus=focus,
-                release=release,
-                dx=release[0] - focus[0],
-                dy=release[1] - focus[1],
-                tap_ms=0,
+            plans.append(plan_from_release(
+                sling, release_point(sling, angle, nearest=True),
+                target=(float(pig.x), float(pig.y)), method="arc",
                 reason=(f"exploring: the model's {'low' if k == 0 else 'high'} arc at pig at "
                         f"({pig.x:.0f}, {pig.y:.0f}), whatever the path check says"),
             ))
@@ -85,13 +75,12 @@ def sweep_angles(n: int = SWEEP_SHOTS, lo: float = SWEEP_LO_DEG, hi: float = SWE
 def sweep(scene: Any, n: int = SWEEP_SHOTS) -> list[FallbackPlan]:
     """The exploration sweep: one shot per :func:`sweep_angles` angle, no tap; ``[]`` without
     a sling. Used when the plan, the deep plan, the arcs and the fan all missed on a scene."""
-    from planner.trajectory import reference_point, release_angle, release_point
+    from planner.trajectory import reference_point, release_point
 
     sling = sling_box(scene)
     if sling is None:
         return []
-    rx, ry = reference_point(sling)
-    focus = (int(round(rx)), int(round(ry)))
+    rx, _ = reference_point(sling)
     pigs = list(getattr(scene, "pigs", ()) or ())
     target = None
     if pigs:
@@ -99,18 +88,8 @@ def sweep(scene: Any, n: int = SWEEP_SHOTS) -> list[FallbackPlan]:
         target = (float(pig.x), float(pig.y))
     plans = []
     for k, angle in enumerate(sweep_angles(n), start=1):
-        release = release_point(sling, angle, nearest=True)
-        plans.append(FallbackPlan(
-            target=target,
-            target_kind="pig" if target else "structure",
-            method="sweep",
-            interval_deg=None,
-            launch_angle_deg=release_angle(sling, release),
-            focus=focus,
-            release=release,
-            dx=release[0] - focus[0],
-            dy=release[1] - focus[1],
-            tap_ms=0,
+        plans.append(plan_from_release(
+            sling, release_point(sling, angle, nearest=True), target=target, method="sweep",
             reason=f"exploring: sweep shot {k} at launch {angle:.1f}° (every planned shot missed)",
         ))
     return plans

@@ -3,10 +3,11 @@
 When neither the quick nor the deep plan found a direct or rebound shot for a scene (or all of
 them missed), :func:`fan_plans` flies every actual launch angle from −60° to 80° in 0.1° steps
 over the scene's representation with the planner's own bounce model
-(:func:`planner.flight.fly_fan`: restitution 0.4, friction 0.4, each angle at the launch model's
-speed for it) and returns one shot per contiguous run of angles that reaches a pig, widest run
-first (the most robust to model error). These are rebound shots too — found by brute force
-over the angle, not by the qualitative search — and are logged with method ``"fan"``.
+(:func:`planner.flight.fly_fan` with the strategy's ``REBOUND_RESTITUTION`` and
+``REBOUND_FRICTION``, each angle at the launch model's speed for it) and returns one shot per
+contiguous run of angles that reaches a pig, widest run first (the most robust to model error).
+These are rebound shots too — found by brute force over the angle, not by the qualitative
+search — and are logged with method ``"fan"``.
 
 Frames: screen pixels (y down) for points; angles degrees CCW from +x, y up; the plan's
 ``launch_angle_deg``/``interval_deg`` are launch (drag) angles, like ``ShotPlan``'s.
@@ -21,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from agent.decider import FallbackPlan, sling_box
+from agent.decider import FallbackPlan, plan_from_release, sling_box
 
 log = logging.getLogger(__name__)
 
@@ -29,8 +30,6 @@ FAN_LO_DEG = -60.0
 FAN_HI_DEG = 80.0
 FAN_STEP_DEG = 0.1
 PIG_TYPE = 9
-RESTITUTION = 0.4
-FRICTION = 0.4
 
 
 def _runs(hit: np.ndarray) -> list[tuple[int, int]]:
@@ -69,12 +68,12 @@ def fan_plans(
     """
     from planner.flight import PixelScene, fly_fan
     from planner.refine import target_mask
+    from planner.strategy import REBOUND_FRICTION, REBOUND_RESTITUTION
     from planner.trajectory import (
         is_flyable,
         launch_angle_for_actual,
         planner_physics,
         reference_point,
-        release_angle,
         release_point,
     )
 
@@ -90,8 +89,7 @@ def fan_plans(
     speeds = np.array([planner_physics(sling, float(a))[0] for a in angles])
     gravity = planner_physics(sling)[1]
     origin = reference_point(sling)
-    rx, ry = origin
-    focus = (int(round(rx)), int(round(ry)))
+    rx = origin[0]
     found: list[tuple[float, FallbackPlan]] = []
     for pig in sorted(pigs, key=lambda p: abs(p.x - rx)):
         if clock() - start > budget_s:
@@ -101,8 +99,8 @@ def fan_plans(
         bounces = np.zeros(angles.size, np.int32)
         for v in np.unique(speeds[flyable]):
             sel = np.nonzero(flyable & (speeds == v))[0]
-            res = fly_fan(pixels, origin, angles[sel], float(v), gravity, RESTITUTION,
-                          FRICTION, mask)
+            res = fly_fan(pixels, origin, angles[sel], float(v), gravity,
+                          REBOUND_RESTITUTION, REBOUND_FRICTION, mask)
             hit[sel] = res.hit
             bounces[sel] = res.bounces
         for k, j in _runs(hit):
@@ -114,17 +112,11 @@ def fan_plans(
                 float(angles[j])
             )
             width = (j - k + 1) * step_deg
-            plan = FallbackPlan(
+            plan = plan_from_release(
+                sling, release,
                 target=(float(pig.x), float(pig.y)),
-                target_kind="pig",
                 method="fan",
                 interval_deg=(min(lo, hi), max(lo, hi)),
-                launch_angle_deg=release_angle(sling, release),
-                focus=focus,
-                release=release,
-                dx=release[0] - focus[0],
-                dy=release[1] - focus[1],
-                tap_ms=0,
                 reason=(
                     f"fan search at pig at ({pig.x:.0f}, {pig.y:.0f}): numeric flight hits "
                     f"over actual [{angles[k]:.1f}°, {angles[j]:.1f}°] ({width:.1f}° wide, "

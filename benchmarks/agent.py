@@ -51,6 +51,11 @@ def _play(strategy: str, paths: list[Path], args: argparse.Namespace) -> dict[st
     for lv in result.levels:
         if lv["won"] and lv["methods"]:
             methods[lv["methods"][-1]] = methods.get(lv["methods"][-1], 0) + 1
+    # how each won level fell: the winning shot's attempt, choice and method
+    how = {}
+    for r in result.records:
+        if r.state_after == "WON":
+            how[names[r.level]] = f"attempt {r.attempt}, {r.choice}/{r.method}"
     return {
         "strategy": strategy,
         "levels": len(result.levels),
@@ -65,6 +70,7 @@ def _play(strategy: str, paths: list[Path], args: argparse.Namespace) -> dict[st
         "wall_s": round(wall, 1),
         "solved_by": methods,
         "won": [names[lv["level"]] for lv in result.levels if lv["won"]],
+        "won_how": how,
         "stop_reason": result.stop_reason,
     }
 
@@ -101,6 +107,9 @@ def run(args: argparse.Namespace) -> int:
               f"{r['median_decision_s']:>9.3f} {r['median_fresh_decision_s']:>8.3f} "
               f"{r['worst_decision_s']:>8.3f} {r['wall_s']:>7.1f}"
               f"  {r['solved_by']}")
+    for r in rows:
+        for name in sorted(r["won_how"]):
+            print(f"  {r['strategy']:<6} {name:<24} won: {r['won_how'][name]}")
     for key, value in ratios.items():
         print(f"{key}: {value}")
     return 0

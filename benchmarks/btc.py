@@ -27,6 +27,13 @@ from pathlib import Path
 REFERENCE_US_PER_EXPANSION = 230.0
 
 
+#: The game model of these scenes, chosen by leave-one-scene-out cross-validation (RESULTS.md):
+#: the launch speed varies with the angle as in the AIBirds table (trajectory.md), the scenes'
+#: velocity being the speed at table speed 2.763, and each run of hits keeps its 0.5° core.
+GAME_SPEED_REF = 2.763
+GAME_CORE_DEG = 0.5
+
+
 def _default_scenes() -> Path:
     env = os.environ.get("CORNERSHOT_SHARED")
     base = Path(env) if env else Path(__file__).resolve().parents[1].parent / "shared"
@@ -47,6 +54,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-refine", action="store_true", help="only the qualitative mode")
     parser.add_argument("--no-scan", action="store_true", help="skip the numeric-scan baseline")
     parser.add_argument("--only", default="", help="comma-separated scene names (e.g. BTC-4)")
+    parser.add_argument("--speed-ref", type=float, default=GAME_SPEED_REF,
+                        help="refined and scan modes: the launch speed follows the AIBirds "
+                             "table, the scene's velocity being that of table speed SPEED_REF "
+                             f"(default {GAME_SPEED_REF}; 0 = every angle at the scene's "
+                             "velocity, the paper's model)")
+    parser.add_argument("--core", type=float, default=GAME_CORE_DEG,
+                        help="refined and scan modes: keep an angle only if the angles this "
+                             f"many degrees either side hit too (default {GAME_CORE_DEG})")
 
 
 def merge(intervals) -> list[tuple[float, float]]:
@@ -93,22 +108,30 @@ def shot_in_truth(found, truth) -> bool:
     return any(a <= centre <= b for a, b in merge(truth))
 
 
-def scan_baseline(rep, scene: dict, step_deg: float = 0.05) -> tuple[list, float]:
+def scan_baseline(rep, scene: dict, step_deg: float = 0.05, *, speed_ref: float | None = None,
+                  core_deg: float | None = None) -> tuple[list, float]:
     """Every launch angle in [−89°, 89°] at ``step_deg``, flown numerically (the planner's
-    flight model: bird disc, robust core — the same rules as the refinement)."""
+    flight model: bird disc, robust core, speed profile — the same rules as the refinement)."""
     import numpy as np
 
-    from planner.flight import PixelScene, fly_fan
-    from planner.refine import CORE_DEG, robust_core, runs_to_intervals, target_mask
+    from planner.flight import PixelScene
+    from planner.refine import (
+        CORE_DEG,
+        fly_fan_profiled,
+        robust_core,
+        runs_to_intervals,
+        target_mask,
+    )
 
     t0 = time.monotonic()
     ps = PixelScene.from_representation(rep)
     mask = target_mask(ps, scene["target"], 9)
     ks = np.arange(int(np.ceil(-89 / step_deg)), int(np.floor(89 / step_deg)) + 1)
     ang = ks * step_deg
-    res = fly_fan(ps, scene["origin"], ang, scene["velocity"], scene["gravity"],
-                  scene["restitution"], scene["friction"], mask)
-    hit = robust_core(res.hit, int(round(CORE_DEG / step_deg)))
+    hit = fly_fan_profiled(ps, scene["origin"], ang, scene["velocity"], scene["gravity"],
+                           scene["restitution"], scene["friction"], mask, speed_ref=speed_ref)
+    core = CORE_DEG if core_deg is None else core_deg
+    hit = robust_core(hit, int(round(core / step_deg)))
     iv = runs_to_intervals(ang, hit, step_deg, 0.15)
     return iv, time.monotonic() - t0
 
@@ -130,13 +153,15 @@ def run(args: argparse.Namespace) -> int:
     modes = [m for m in args.modes.split(",") if m]
     if args.no_refine:
         modes = ["qualitative"]
+    speed_ref = args.speed_ref if args.speed_ref > 0 else None
+    game = SearchParams(speed_ref=speed_ref, core_deg=args.core)
     rows = []
     for s in scenes:
         rep = load_representation(args.scenes / s["image"])
         truth = s["possible_intervals_deg"]
         model_truth = None
         if not args.no_scan:
-            iv, secs = scan_baseline(rep, s)
+            iv, secs = scan_baseline(rep, s, speed_ref=speed_ref, core_deg=args.core)
             model_truth = iv
             p, r, ok = precision_recall(iv, truth)
             rows.append(dict(scene=s["name"], edge=0, mode="scan", precision=p, recall=r,
@@ -147,7 +172,7 @@ def run(args: argparse.Namespace) -> int:
         for e in edges:
             for mode in modes:
                 params = SearchParams(split_branches=False, backpropagate=False) \
-                    if mode == "paper" else SearchParams()
+                    if mode == "paper" else game
                 res = plan_rebounds(rep, s["origin"], s["target"], s["velocity"], s["gravity"],
                                     s["restitution"], s["friction"], edge=e,
                                     max_expansions=args.max_expansions,

@@ -48,21 +48,27 @@ def register_plan(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--target-type", type=int, default=9, help="type id of the target (9 pig)")
     p.add_argument("--no-refine", action="store_true",
                    help="qualitative search only (no numeric refinement)")
+    p.add_argument("--speed-ref", type=float, default=None, metavar="V",
+                   help="refinement: launch speed follows the AIBirds table, VELOCITY being that "
+                        "of table speed V (the BTC game model uses 2.763); default: constant")
+    p.add_argument("--core", type=float, default=None, metavar="DEG",
+                   help="refinement: keep angles whose ±DEG neighbours hit too (default 0.2)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--overlay", metavar="OUT.png", help="draw zones, paths and intervals")
     p.set_defaults(func=_plan)
 
 
 def _plan(args: argparse.Namespace) -> int:
-    from planner.rebound import PlanError, plan_rebounds
+    from planner.rebound import PlanError, SearchParams, plan_rebounds
     from planner.zones import RepresentationError, load_representation
 
     try:
         rep = load_representation(args.representation)
+        params = SearchParams(speed_ref=args.speed_ref, core_deg=args.core)
         res = plan_rebounds(rep, args.origin, args.target, args.velocity, args.gravity,
                             args.restitution, args.friction, edge=args.edge,
                             max_expansions=args.max_expansions, target_type=args.target_type,
-                            refine=not args.no_refine)
+                            refine=not args.no_refine, params=params)
     except (RepresentationError, PlanError, ValueError) as exc:
         print(f"cornershot plan: {exc}", file=sys.stderr)
         return 2

@@ -404,6 +404,9 @@ class SearchParams:
     # 0 and 0 = the paper's point bird keeping every hitting angle)
     bird_radius: float | None = None  # px, the bird disc (obstacles but the ground dilated)
     core_deg: float | None = None  # keep angles whose ±core_deg neighbours also hit
+    # None: the refinement flies every angle at `velocity` (the paper). A number: the AIBirds
+    # launch-speed table applies, `velocity` being the speed of table speed `speed_ref`
+    speed_ref: float | None = None
 
     def __post_init__(self) -> None:
         if self.max_bounces < 0 or self.goal_radius < 0 or self.min_speed_frac < 0:
@@ -411,6 +414,8 @@ class SearchParams:
         if (self.bird_radius is not None and self.bird_radius < 0) or (
                 self.core_deg is not None and self.core_deg < 0):
             raise ValueError(f"bird_radius and core_deg must be non-negative: {self}")
+        if self.speed_ref is not None and not self.speed_ref > 0:
+            raise ValueError(f"speed_ref must be a positive table speed, got {self.speed_ref}")
 
 
 class _Search:
@@ -987,7 +992,9 @@ def plan_rebounds(
         from planner.refine import refine_solutions
 
         t0 = time.monotonic()
-        ref_kw = {} if params.core_deg is None else {"core_deg": params.core_deg}
+        ref_kw: dict = {} if params.core_deg is None else {"core_deg": params.core_deg}
+        if params.speed_ref is not None:
+            ref_kw["speed_ref"] = params.speed_ref
         intervals, sols = refine_solutions(
             rep, (ox, oy), (tx, ty), velocity, gravity, restitution, friction,
             int(target_type), sols, deadline=deadline,

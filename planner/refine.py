@@ -97,6 +97,46 @@ def runs_to_intervals(angles: np.ndarray, hit: np.ndarray, step: float,
     return [(round(a, 6), round(b, 6)) for a, b in out]
 
 
+def speed_factors(angles_deg: np.ndarray, speed_ref: float | None) -> np.ndarray:
+    """Per-angle launch-speed multipliers, shape like ``angles_deg`` (float64).
+
+    ``speed_ref=None``: every angle flies at the given velocity (the paper's model, 1.0).
+    Otherwise the AIBirds launch-speed table of ``planner.trajectory`` applies: a flight
+    whose *actual* angle is θ (degrees CCW from +x, y up) is launched at the drag angle
+    ``actual_to_launch(θ)`` with table speed V(θ), and the given velocity is the speed of a
+    launch whose table speed is ``speed_ref`` — so the multiplier is V(θ) / speed_ref.
+
+    >>> speed_factors(np.array([0.0, 60.0]), None).tolist()
+    [1.0, 1.0]
+    >>> [round(f, 4) for f in speed_factors(np.array([0.0, 60.0]), 2.9).tolist()]
+    [1.0, 0.9448]
+    """
+    angles = np.asarray(angles_deg, dtype=np.float64)
+    if speed_ref is None:
+        return np.ones_like(angles)
+    from planner.trajectory import actual_to_launch, launch_speed
+
+    flat = [launch_speed(actual_to_launch(np.deg2rad(a)), 1.0) / speed_ref
+            for a in angles.ravel().tolist()]
+    return np.asarray(flat, dtype=np.float64).reshape(angles.shape)
+
+
+def fly_fan_profiled(scene: PixelScene, origin, angles_deg: np.ndarray, velocity: float,
+                     gravity: float, restitution: float, friction: float,
+                     mask: np.ndarray, *, speed_ref: float | None = None) -> np.ndarray:
+    """Hit flags (bool, one per angle) of :func:`planner.flight.fly_fan`, each angle flown at
+    ``velocity · speed_factors(angle, speed_ref)`` — one fan per speed band, since the table
+    speed is piecewise constant."""
+    angles = np.asarray(angles_deg, dtype=np.float64).ravel()
+    factors = np.round(speed_factors(angles, speed_ref), 6)
+    hit = np.zeros(angles.size, bool)
+    for f in np.unique(factors):
+        sel = factors == f
+        hit[sel] = fly_fan(scene, origin, angles[sel], velocity * float(f), gravity,
+                           restitution, friction, mask).hit
+    return hit
+
+
 def refine_intervals(
     representation: np.ndarray,
     origin: tuple[float, float],
@@ -115,11 +155,13 @@ def refine_intervals(
     deadline: float | None = None,
     scene: PixelScene | None = None,
     core_deg: float = CORE_DEG,
+    speed_ref: float | None = None,
 ) -> list[tuple[float, float]]:
     """Launch intervals inside (widened) ``candidates`` whose numeric flight hits the target.
 
     Only the robust core of each run of hits is kept: an angle whose neighbours ``core_deg``
-    away on both sides (on the lattice) hit as well; ``core_deg=0`` keeps every hit."""
+    away on both sides (on the lattice) hit as well; ``core_deg=0`` keeps every hit.
+    ``speed_ref``: the launch speed depends on the angle (see :func:`speed_factors`)."""
     scene = scene or PixelScene.from_representation(representation)
     mask = target_mask(scene, target, target_type)
     inv = 1.0 / step_deg
@@ -133,9 +175,9 @@ def refine_intervals(
         ks = np.array(sorted(k for k in todo if k not in done), np.int64)
         if ks.size == 0:
             break
-        res = fly_fan(scene, origin, ks * step_deg, velocity, gravity, restitution, friction,
-                      mask)
-        done.update(zip(ks.tolist(), res.hit.tolist()))
+        hit = fly_fan_profiled(scene, origin, ks * step_deg, velocity, gravity, restitution,
+                               friction, mask, speed_ref=speed_ref)
+        done.update(zip(ks.tolist(), hit.tolist()))
         todo = set()
         # grow where a hit sits at the border of what has been flown
         grow = int(round(margin_deg * inv))

@@ -77,8 +77,19 @@ RECHECK_STEP_DEG = 0.05
 RECHECK_MARGIN_DEG = 0.5
 #: ... for at most this many intervals, widest first.
 RECHECK_MAX_INTERVALS = 6
+#: A rebound search is not started with less than this much of the budget left (seconds): its
+#: set-up alone (zones, distance field) takes about this long.
+MIN_SEARCH_S = 0.05
+#: Bounce parameters for the rebound planner and the numeric re-check (its BOUNCE rule is
+#: v' = friction·w − restitution·u: ``friction`` is the tangential speed kept). Measured in the
+#: simulator (a red bird, radius 0.225 u, on the ground and on static platforms): the normal speed
+#: comes back at 0.41–0.43 (Unity's max(e_bird 0.43, e_surface 0)) and the bird leaves rolling
+#: with 2/3 of its tangential speed (0.70 on a shallow fast hit: it slides, √(0.3·0.4) = 0.35).
+#: The point-bird planner with 2/3 lets a bird skip too far along the ground (btc_01 missed);
+#: 0.6 won 6 of the 9 bundled btc levels with the first planned shot at a 1 s budget (0.4/0.4,
+#: the paper's: 5; 0.5 and 0.55: 5; 2/3: 5).
 REBOUND_RESTITUTION = 0.43
-REBOUND_FRICTION = 0.5
+REBOUND_FRICTION = 0.6
 
 
 class StrategyError(ValueError):
@@ -573,7 +584,7 @@ def _rebound(
     found: list[tuple[tuple[float, float], _Target]] = []
     for k, target in enumerate(targets):
         now = time.monotonic()
-        if now >= search_end:
+        if search_end - now < MIN_SEARCH_S:
             log.append(f"{target.label()}: rebound search skipped (time budget used)")
             continue
         # the planner may overrun its deadline a little (refinement): give it 90 % of the share
@@ -596,13 +607,15 @@ def _rebound(
     # intervals, one speed band at a time.
     found.sort(key=lambda f: (f[0][1] - f[0][0], f[1].kind == "pig"), reverse=True)
     confirmed: list[tuple[tuple[float, float], float, _Target, tuple[float, float]]] = []
-    checker = _OwnSpeedCheck(rep, sling, model, g)
-    for n_checked, (iv, target) in enumerate(found[:RECHECK_MAX_INTERVALS]):
-        # the widest is always checked (a fan flight takes ~0.1 s), the others while time is left
-        if n_checked and time.monotonic() >= end:
+    checker: _OwnSpeedCheck | None = None
+    for iv, target in found[:RECHECK_MAX_INTERVALS]:
+        # a hard bound: no re-check once the budget is spent (the widest planner interval,
+        # unconfirmed, is then the best shot so far)
+        if time.monotonic() >= end:
             log.append("no time left for the own-speed re-check of further intervals")
             break
-        runs = checker.runs(target, iv)
+        checker = checker or _OwnSpeedCheck(rep, sling, model, g)
+        runs = checker.runs(target, iv, deadline=end)
         log.append(f"{target.label()}: interval {_fmt([iv])} at its own speeds (numeric "
                    f"flight): hits {_fmt([r for r, _ in runs])}")
         confirmed.extend((run, angle, target, iv) for run, angle in runs)
@@ -648,9 +661,12 @@ class _OwnSpeedCheck:
         self.sling, self.model, self.gravity = sling, model, gravity
         self.origin = reference_point(sling)
 
-    def runs(self, target: _Target, iv: tuple[float, float]
+    def runs(self, target: _Target, iv: tuple[float, float], deadline: float | None = None
              ) -> list[tuple[tuple[float, float], float]]:
-        """Hitting runs (lo, hi), actual degrees, near ``iv``; the centre sample of each."""
+        """Hitting runs (lo, hi), actual degrees, near ``iv``; the centre sample of each.
+
+        Past ``deadline`` (a ``time.monotonic()`` value) the remaining speed bands are not
+        flown (their angles count as misses)."""
         from planner.flight import fly_fan
         from planner.refine import target_mask
 
@@ -664,7 +680,12 @@ class _OwnSpeedCheck:
         speeds = np.array([planner_physics(self.sling, a, self.model)[0] for a in angles])
         mask = target_mask(self.scene, target.point, _type_of(target))
         hit = np.zeros(angles.size, bool)
-        for v in np.unique(speeds[flyable]):
+        # the band holding the interval's centre first: it matters most when time runs out
+        bands = sorted(np.unique(speeds[flyable]),
+                       key=lambda v: abs(float(np.mean(angles[speeds == v])) - 0.5 * sum(iv)))
+        for v in bands:
+            if deadline is not None and time.monotonic() >= deadline:
+                break
             sel = flyable & (speeds == v)
             res = fly_fan(self.scene, self.origin, angles[sel], float(v), self.gravity,
                           REBOUND_RESTITUTION, REBOUND_FRICTION, mask)

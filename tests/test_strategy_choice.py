@@ -285,3 +285,52 @@ def test_btc6_free_direct_path_takes_the_direct_shot(shared_dir) -> None:
     assert plan.release == release_point(scene.sling.box, plan.launch_angle_deg, nearest=True) \
         or abs(release_angle(scene.sling.box, plan.release) - plan.launch_angle_deg) < 1e-9
     assert math.isfinite(plan.decision_s)
+
+
+def test_a_tiny_budget_is_a_hard_bound_and_keeps_the_best_shot_so_far() -> None:
+    rep = _bunker(_with_pig(_open_rep(), 600, 411))
+    planner = _Recorder(intervals=[(10.0, 14.0), (30.0, 31.0)], sleep_past_deadline=0.2)
+    budget = 0.1
+    plan = choose_shot(_scene(rep, [(600, 411, 8)]), planner=planner, budget_s=budget)
+    # the search overran its deadline: no own-speed re-check, the widest interval's centre
+    assert plan.method == "rebound" and "NOT confirmed" in plan.reason
+    assert any("no time left for the own-speed re-check" in line for line in plan.log)
+    assert actual_angle_for_launch(plan.launch_angle_deg) == pytest.approx(12.0, abs=0.1)
+    assert plan.decision_s <= 3 * budget + 0.5
+    _assert_consistent(plan)
+
+
+def test_the_rebound_planner_gets_the_simulators_bounce() -> None:
+    from planner.strategy import REBOUND_FRICTION, REBOUND_RESTITUTION
+
+    seen: list[dict] = []
+
+    def planner(rep, origin, target, velocity, **kw):
+        seen.append(kw)
+        return _Recorder()(rep, origin, target, velocity, deadline=kw["deadline"])
+
+    choose_shot(_scene(_bunker(_with_pig(_open_rep(), 600, 411)), [(600, 411, 8)]),
+                planner=planner, budget_s=0.5)
+    # measured in simulator.world: normal speed back at 0.43 (red bird), tangential kept ~2/3
+    assert seen and seen[0]["restitution"] == REBOUND_RESTITUTION == 0.43
+    assert 0.4 < seen[0]["friction"] == REBOUND_FRICTION <= 2 / 3
+
+
+def test_the_bounce_constants_match_the_simulators_bounce_off_the_ground() -> None:
+    from planner.strategy import REBOUND_RESTITUTION
+    from simulator.levels import bundled_level_paths, load_level
+    from simulator.world import World
+
+    paths = [p for p in bundled_level_paths() if p.name.startswith("btc_07")]
+    if not paths:
+        pytest.skip("bundled level btc_07 missing")
+    world = World(load_level(paths[0]))
+    world.run_until_stable()
+    a = math.radians(-35.0)
+    world.launch((10 * math.cos(a), 10 * math.sin(a)), 9.81, origin=(-6.5, -1.0))
+    world.step(80)
+    v = np.diff(np.array(world.trajectory), axis=0)  # world units per step, y up
+    k = int(np.argmax(v[:, 1] > 0))  # the first step moving up: just after the bounce
+    before, after = v[k - 2], v[k + 1]
+    assert -after[1] / before[1] == pytest.approx(REBOUND_RESTITUTION, abs=0.03)
+    assert after[0] / before[0] == pytest.approx(2 / 3, abs=0.03)  # the disc leaves rolling

@@ -154,3 +154,28 @@ def test_the_sling_box_is_ignored_and_terrain_is_counted() -> None:
     assert freed.free and freed.terrain_px == 0
     hill = _wall_on_path(_open(), HILL, 10)
     assert _check(hill).terrain_px >= 10
+
+
+def test_the_targets_own_support_and_the_sling_platform_do_not_block() -> None:
+    # the pig stands on a hill platform and the sling on a tower (both terrain): the low and the
+    # high arc arrive at the pig's side before the support, and leave above the tower
+    rep = _open()
+    rep[419:480, 560:640, 0] = HILL  # the pig's platform, flush with its bottom
+    rep[335:480, 150:230, 0] = HILL  # the sling's tower, under the sling box
+    for angle in MODEL.solve(SLING, TARGET):
+        check = check_direct_path(rep, MODEL.flight(SLING, angle), TARGET, scale=91.0,
+                                  ignore_box=SLING)
+        assert check.free and check.terrain_px == 0, (angle, check)
+
+
+def test_a_high_arc_through_a_roof_over_the_pig_is_blocked() -> None:
+    # btc_05's 70° arc: it comes down through the box roofing the pig (the game's win at that
+    # angle is a rebound off the box's side onto the ramp, not a direct hit)
+    rep = _open()
+    high = MODEL.solve(SLING, TARGET)[1]
+    flight = MODEL.flight(SLING, high)
+    x = 585
+    y = int(flight.y_at(x))
+    rep[y - 5 : 395, x - 5 : 660, 0] = HILL  # the roof box, open below (395–419)
+    check = check_direct_path(rep, flight, TARGET, scale=91.0, ignore_box=SLING)
+    assert not check.free and check.blocker == "hill" and check.terrain_px > 10
