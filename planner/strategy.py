@@ -52,6 +52,8 @@ from planner.reachability import (
     penetration_for,
 )
 from planner.trajectory import (
+    MID_SPEED_INDEX,
+    SPEEDS,
     TrajectoryModel,
     actual_angle_for_launch,
     is_flyable,
@@ -592,7 +594,8 @@ def _rebound(
         try:
             result = planner(rep, origin, target.point, v_mid, gravity=g,
                              restitution=REBOUND_RESTITUTION, friction=REBOUND_FRICTION,
-                             edge=edge, deadline=deadline, target_type=_type_of(target))
+                             edge=edge, deadline=deadline, target_type=_type_of(target),
+                             **_planner_kwargs(planner))
         except ValueError as exc:  # PlanError: origin/target outside the representation, ...
             log.append(f"{target.label()}: rebound planner refused ({exc})")
             continue
@@ -643,6 +646,17 @@ def _rebound(
               f"change the planned path)")
     return _plan(sling, target, "rebound", release, 0, reason, t0, bird, log,
                  interval=(min(interval), max(interval)))
+
+
+def _planner_kwargs(planner: Callable[..., Any]) -> dict[str, Any]:
+    """Extra arguments for the real rebound planner: its refinement flies each angle at the
+    launch model's own table speed (``v_mid`` is the speed of table entry MID_SPEED_INDEX), as
+    the game and the simulator launch. Stand-in planners (tests) get none."""
+    from planner.rebound import SearchParams, plan_rebounds
+
+    if planner is not plan_rebounds:
+        return {}
+    return {"params": SearchParams(speed_ref=SPEEDS[MID_SPEED_INDEX])}
 
 
 def _type_of(target: _Target) -> int:

@@ -334,3 +334,15 @@ def test_the_bounce_constants_match_the_simulators_bounce_off_the_ground() -> No
     before, after = v[k - 2], v[k + 1]
     assert -after[1] / before[1] == pytest.approx(REBOUND_RESTITUTION, abs=0.03)
     assert after[0] / before[0] == pytest.approx(2 / 3, abs=0.03)  # the disc leaves rolling
+
+
+def test_real_planner_flies_the_launch_models_table_speeds():
+    """The strategy asks the real rebound planner to refine at each angle's own table speed
+    (v_mid is the speed of table entry MID_SPEED_INDEX); stand-in planners get no extras."""
+    from planner.rebound import plan_rebounds
+    from planner.strategy import _planner_kwargs
+    from planner.trajectory import MID_SPEED_INDEX, SPEEDS
+
+    params = _planner_kwargs(plan_rebounds)["params"]
+    assert params.speed_ref == SPEEDS[MID_SPEED_INDEX]
+    assert _planner_kwargs(lambda *a, **k: None) == {}
