@@ -258,3 +258,20 @@ def test_bounciness_mixes_as_unity_the_larger_of_the_two() -> None:
     on_ice = _rebound_ratio(block.format("ice"), "BirdYellow")
     assert on_wood == pytest.approx(0.16, abs=0.02)
     assert on_ice > on_wood + 0.02
+
+
+def test_friction_mixes_as_unity_the_geometric_mean() -> None:
+    # Unity: friction sqrt(f1 * f2). Read the friction the solver uses in the contact between
+    # a resting block and the ground (pymunk's arbiter), for two materials.
+    params = PhysicsParams()
+    for material in ("ice", "wood"):
+        world = World(make_level(
+            f'<Block type="RectBig" material="{material}" x="2" y="-3.39" rotation="0" />'
+            '<Pig type="BasicSmall" x="16" y="-3.275" />'))
+        world.run_until_stable(10.0)
+        body = next(s.body for s, o in world._by_shape.items() if o.kind == "block")
+        mixed: list[float] = []
+        body.each_arbiter(lambda arb, out=mixed: out.append(arb.friction))
+        assert mixed, f"the {material} block should rest on the ground"
+        expected = (params.material(material).friction * params.ground_friction) ** 0.5
+        assert mixed[0] == pytest.approx(expected, rel=1e-6), material
