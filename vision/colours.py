@@ -57,9 +57,22 @@ CHROME_PALETTE: dict[RGB, Colour] = {
     (169, 215, 229): Colour.SKY,
 }
 
+def _blend(high: RGB, low: RGB, steps: int = 128) -> dict[RGB, Colour]:
+    """Every colour of a linear sky gradient from ``high`` to ``low`` (as the simulator blends
+    its two sky bands), all SKY: without them the blend's bluish rows fall in ice bins."""
+    out: dict[RGB, Colour] = {}
+    for i in range(steps + 1):
+        t = i / steps
+        c = tuple(int(round((1 - t) * h + t * lo)) for h, lo in zip(high, low))
+        out[c] = Colour.SKY  # type: ignore[index]
+    return out
+
+
 #: The simulator's flat colours (simulator/render.py ``PALETTE``, copied so that vision does not
-#: import the simulator; tests/test_vision_simulator.py checks the two agree).
+#: import the simulator; tests/test_vision_simulator.py checks the two agree), after the blend
+#: of its two sky bands.
 SIMULATOR_PALETTE: dict[RGB, Colour] = {
+    **_blend((148, 206, 222), (224, 240, 253)),
     (148, 206, 222): Colour.SKY,          # sky_high
     (224, 240, 253): Colour.BACKGROUND,   # sky_low
     (56, 104, 24): Colour.GRASS,          # grass
