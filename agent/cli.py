@@ -23,6 +23,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "simulator.cli",
     "vision.cli",
     "planner.cli",
+    "game.cli",
     "benchmarks.cli",
 )
 

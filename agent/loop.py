@@ -1,9 +1,9 @@
 """The playing loop: connect, configure, then level after level — see, decide, shoot, settle.
 
 :class:`Agent` drives a duck-typed client (the methods of ``protocol.client.AgentClient``) with
-a ``decide(scene, budget_s) -> plan`` function (:class:`agent.decider.Decider`) and a
+a ``decide(scene, budget_s) -> plan`` function (:class:`strategy.decider.Decider`) and a
 ``see(image) -> Scene`` function (``vision.pipeline.analyse``); which plan to shoot on a scene
-(and what the scene memory adds) is :class:`agent.choice.ShotChooser`'s business. It never
+(and what the scene memory adds) is :class:`strategy.choice.ShotChooser`'s business. It never
 dies mid-round:
 
 - vision finds no sling → zoom out and look again (``sling_retries`` times), then reuse the
@@ -31,14 +31,14 @@ from typing import Any
 
 import numpy as np
 
-from agent.choice import ShotChooser
-from agent.decider import fit_region, sling_box
 from agent.levels import LevelChooser, LevelStats, select_levels
-from agent.memory import ShotMemory
 from agent.reconnect import Backoff, ReconnectFailed, reconnect
 from agent.records import ShotLog, ShotRecord, summarise_scene
 from protocol.errors import ConnectionLost, ProtocolError, ServerTerminated
 from protocol.gamestate import GameState
+from strategy.choice import ShotChooser
+from strategy.decider import fit_region, sling_box
+from strategy.memory import ShotMemory
 
 log = logging.getLogger(__name__)
 
@@ -667,7 +667,7 @@ class Agent:
 
     def _fit_region(self, level: int, scene: Any, plan: Any) -> Any:
         """The plan with its drag shortened, if need be, to pass the 2014 server's region
-        check (see :func:`agent.decider.fit_region`); the same plan otherwise."""
+        check (see :func:`strategy.decider.fit_region`); the same plan otherwise."""
         if not self.config.region_check:
             return plan
         fx, fy = (int(v) for v in plan.focus)

@@ -29,7 +29,7 @@ BLACK = (0, 0, 0)
 
 def _parabola(sling: tuple[int, int, int, int], launch_deg: float, width: int, height: int):
     """Points (x, y) px of the model's flight for a launch angle, while on screen."""
-    from planner.trajectory import TrajectoryModel
+    from game.launch.aibirds2014 import TrajectoryModel
 
     flight = TrajectoryModel().flight(sling, launch_deg)
     xs = np.arange(int(flight.origin[0]), width, 6, dtype=np.float64)
@@ -49,7 +49,7 @@ def _dots(draw: ImageDraw.ImageDraw, points, colour, r: float = 1.5) -> None:
 def draw_overlay(image: np.ndarray, scene: Any, plan: Any, label: str = "") -> np.ndarray:
     """The screenshot with the scene and the plan drawn on it; (H, W, 3) uint8 RGB.
 
-    ``scene`` is a ``vision.scene.Scene`` (or anything with ``sling``/``pigs``/``tnt``),
+    ``scene`` is a ``game.scene.Scene`` (or anything with ``sling``/``pigs``/``tnt``),
     ``plan`` a ``ShotPlan``-like object (``focus``, ``release``, ``target``,
     ``launch_angle_deg``, ``interval_deg``, ``method``); missing parts are not drawn.
 

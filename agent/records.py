@@ -75,9 +75,9 @@ class ShotRecord:
     ``shot`` is the 1-based number of the shot over the whole log (continued on resume);
     ``attempt`` the 1-based attempt at the level in this run; ``screenshot``/``overlay`` paths
     relative to the log's folder (``None`` when images are off); ``plan`` fields follow
-    ``planner.strategy.ShotPlan``; ``fallbacks`` names every fallback taken for this shot;
+    ``strategy.rules.ShotPlan``; ``fallbacks`` names every fallback taken for this shot;
     ``choice`` how the plan was chosen (quick, cached, deep, remembered, fan, explore: see
-    :mod:`agent.memory`);
+    :mod:`strategy.memory`);
     ``state_after`` the game state name once the scene settled (``TERMINATED`` or
     ``CONNECTION_LOST`` when the round or the connection ended before it could be read, the shot
     perhaps made); ``score`` the agent's best

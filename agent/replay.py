@@ -44,9 +44,9 @@ def _read_rgb(path: Path) -> np.ndarray:
 def replay_one(path: Path, out: Path | None, decide: Any, see: Any, budget_s: float
                ) -> dict[str, Any]:
     """The JSON line for one screenshot (and its overlay when ``out`` is set)."""
-    from agent.decider import NoSling
     from agent.overlay_draw import draw_overlay
     from agent.records import _jsonable, summarise_scene
+    from strategy.decider import NoSling
 
     line: dict[str, Any] = {"file": path.name, "scene": None, "plan": None, "error": None,
                             "vision_s": None, "decision_s": None, "overlay": None}
@@ -103,7 +103,7 @@ def replay_folder(
     ``out`` defaults to ``out/replay/<folder name>``. Returns 0 when at least one screenshot
     was replayed, 1 when the folder is missing or holds none.
     """
-    from agent.decider import Decider
+    from strategy.decider import Decider
 
     src = Path(folder)
     if not src.is_dir():

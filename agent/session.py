@@ -13,10 +13,10 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from agent.decider import Decider
 from agent.loop import Agent, PlayConfig, RoundResult
-from agent.memory import ShotMemory
 from agent.records import ShotLog
+from strategy.decider import Decider
+from strategy.memory import ShotMemory
 
 log = logging.getLogger(__name__)
 
@@ -36,7 +36,7 @@ def play_round(
 
     ``strategy`` "full" or "naive" picks the shot strategy, the level order (the naive
     strategy uses the official naive agent's order) and whether the agent remembers scenes
-    (full only: :mod:`agent.memory`); ``out`` the records folder (``None``: no
+    (full only: :mod:`strategy.memory`); ``out`` the records folder (``None``: no
     files). ``see``/``decide`` override vision and the Decider (tests).
     """
     config = config or PlayConfig()
@@ -67,19 +67,19 @@ def play_round(
 
 
 def _fan(scene: Any, budget_s: float) -> list[Any]:
-    from agent.fan import fan_plans
+    from strategy.fan import fan_plans
 
     return fan_plans(scene, budget_s=budget_s)
 
 
 def _arcs(scene: Any, budget_s: float) -> list[Any]:
-    from agent.explore import model_arcs
+    from strategy.explore import model_arcs
 
     return model_arcs(scene)
 
 
 def _sweep(scene: Any, budget_s: float) -> list[Any]:
-    from agent.explore import sweep
+    from strategy.explore import sweep
 
     return sweep(scene)
 

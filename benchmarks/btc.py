@@ -93,7 +93,7 @@ def precision_recall(found, truth) -> tuple[float, float, bool]:
 
 def shot_in_truth(found, truth) -> bool:
     """Whether the shot the strategy would take — the centre of the widest found interval
-    (``planner.strategy``'s choice) — lies inside a truth interval (degrees).
+    (``strategy.rules``'s choice) — lies inside a truth interval (degrees).
 
     >>> shot_in_truth([(0, 1), (10, 14)], [(11, 13)])
     True

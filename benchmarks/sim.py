@@ -49,10 +49,10 @@ def _default_levels() -> list:
 
 def _shot_rate(level, angle: float, repeat: int) -> tuple[float, float, float]:
     """(simulated s, wall s, sim× real time) of one shot until stable, best of ``repeat``."""
-    from planner.trajectory import reference_point, release_point
+    from game.camera import sling_box
+    from game.launch.aibirds2014 import reference_point, release_point
     from protocol.backend import Shot
     from simulator.backend import SHOT_LIMIT_S, launch_bird, settle
-    from simulator.camera import sling_box
     from simulator.launch import plan_launch
     from simulator.view import camera_for
     from simulator.world import World

@@ -23,7 +23,6 @@ def _point(text: str) -> tuple[float, float]:
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the planner's commands to the ``cornershot`` parser."""
     register_plan(subparsers)
-    __import__("planner.trajectory_cli", fromlist=["register"]).register(subparsers)
 
 
 def register_plan(subparsers: argparse._SubParsersAction) -> None:

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from planner.zones import FLIGHT_FREE_TYPES, GROUND
+from game.cells import FLIGHT_FREE, Cell
 
 #: rows of ground appended below the image: "everything below the image is ground"
 GROUND_PAD = 24
@@ -114,10 +114,10 @@ class PixelScene:
             raise ValueError(f"expected an (H, W, 3) representation, got {representation.shape}")
         types = representation[..., 0].astype(np.uint8)
         h, w = types.shape
-        pad = np.full((GROUND_PAD, w), GROUND, np.uint8)
+        pad = np.full((GROUND_PAD, w), Cell.GROUND, np.uint8)
         types = np.vstack([types, pad])
-        solid = ~np.isin(types, FLIGHT_FREE_TYPES)
-        ground = types == GROUND
+        solid = ~np.isin(types, FLIGHT_FREE)
+        ground = types == Cell.GROUND
         solid = dilate_disc(solid & ~ground, r) | dilate_disc(ground, rg)
         # Outward normal = minus the gradient of a smoothed solid field; y-up flips the row axis.
         field_ = cv2.GaussianBlur(solid.astype(np.float32), (0, 0), 1.5,

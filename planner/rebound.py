@@ -44,8 +44,9 @@ from enum import IntEnum
 
 import numpy as np
 
+from game.cells import FLIGHT_FREE, Cell
 from planner.heuristic import distance_field, line_pixels
-from planner.zones import FLIGHT_FREE_TYPES, PIG, ZoneGrid, check_representation
+from planner.zones import ZoneGrid, check_representation
 
 
 class Motion(IntEnum):
@@ -449,7 +450,7 @@ class _Search:
         goal = np.zeros_like(has_t)
         radius = self.p.goal_radius + e
         h, w = self.types_px.shape
-        blocking = ~np.isin(self.types_px, (*FLIGHT_FREE_TYPES, target_type))
+        blocking = ~np.isin(self.types_px, (*FLIGHT_FREE, target_type))
         for r, c in zip(*np.nonzero(has_t)):
             cx, cy = self.grid.centre(int(r), int(c))
             if math.hypot(cx - tx, cy - ty) > radius:
@@ -941,7 +942,7 @@ def plan_rebounds(
     edge: int = 8,
     max_expansions: int = 50000,
     deadline: float | None = None,
-    target_type: int = PIG,
+    target_type: int = Cell.PIG,
     *,
     refine: bool = True,
     params: SearchParams | None = None,

@@ -101,7 +101,7 @@ def speed_factors(angles_deg: np.ndarray, speed_ref: float | None) -> np.ndarray
     """Per-angle launch-speed multipliers, shape like ``angles_deg`` (float64).
 
     ``speed_ref=None``: every angle flies at the given velocity (the paper's model, 1.0).
-    Otherwise the AIBirds launch-speed table of ``planner.trajectory`` applies: a flight
+    Otherwise the AIBirds launch-speed table of ``game.launch.aibirds2014`` applies: a flight
     whose *actual* angle is θ (degrees CCW from +x, y up) is launched at the drag angle
     ``actual_to_launch(θ)`` with table speed V(θ), and the given velocity is the speed of a
     launch whose table speed is ``speed_ref`` — so the multiplier is V(θ) / speed_ref.
@@ -114,7 +114,7 @@ def speed_factors(angles_deg: np.ndarray, speed_ref: float | None) -> np.ndarray
     angles = np.asarray(angles_deg, dtype=np.float64)
     if speed_ref is None:
         return np.ones_like(angles)
-    from planner.trajectory import actual_to_launch, launch_speed
+    from game.launch.aibirds2014 import actual_to_launch, launch_speed
 
     flat = [launch_speed(actual_to_launch(np.deg2rad(a)), 1.0) / speed_ref
             for a in angles.ravel().tolist()]

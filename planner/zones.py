@@ -23,20 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-BACKGROUND = 0
-GROUND = 1
-HILL = 2
-SLING = 3
-PIG = 9
-TNT = 18
-#: Types a flying bird passes through: background, the sling and the birds on or near it (the
-#: launch point sits on sling/bird pixels, so they must not count as obstacles).
-FLIGHT_FREE_TYPES = (BACKGROUND, SLING, 4, 5, 6, 7, 8)
-
-TYPE_NAMES = {
-    0: "background", 1: "ground", 2: "hill", 3: "sling", 4: "red", 5: "yellow", 6: "blue",
-    7: "black", 8: "white", 9: "pig", 10: "ice", 11: "wood", 12: "stone", 18: "tnt",
-}
+from game.cells import FLIGHT_FREE, Cell
 
 
 class RepresentationError(ValueError):
@@ -131,20 +118,20 @@ class ZoneGrid:
         normals = np.zeros((ph, pw, 2), np.float32)
         types[-y0:-y0 + h, -x0:-x0 + w] = rep[..., 0]
         normals[-y0:-y0 + h, -x0:-x0 + w] = decode_normals(rep)
-        types[-y0 + h:, :] = GROUND
+        types[-y0 + h:, :] = Cell.GROUND
         normals[-y0 + h:-y0 + h + 1, -x0:-x0 + w, 1] = 127.0  # the ground's surface faces up
-        obstacle = ~np.isin(types, FLIGHT_FREE_TYPES)
+        obstacle = ~np.isin(types, FLIGHT_FREE)
         blocks = obstacle.reshape(rows, e, cols, e)
         frac = blocks.mean(axis=(1, 3))
         solid = frac >= self.solid_fraction - 1e-12
         # Most frequent obstacle type per zone, vectorised over the few types present.
         tblocks = types.reshape(rows, e, cols, e)
-        present = [int(t) for t in np.unique(types) if int(t) not in FLIGHT_FREE_TYPES]
+        present = [int(t) for t in np.unique(types) if int(t) not in FLIGHT_FREE]
         zone_types = np.zeros((rows, cols), np.uint8)
         if present:
             counts = np.stack([(tblocks == t).sum(axis=(1, 3)) for t in present], axis=-1)
             zone_types = np.asarray(present, np.uint8)[np.argmax(counts, axis=-1)]
-        zone_types = np.where(solid, zone_types, BACKGROUND).astype(np.uint8)
+        zone_types = np.where(solid, zone_types, Cell.BACKGROUND).astype(np.uint8)
         nsum = normals.reshape(rows, e, cols, e, 2).sum(axis=(1, 3)).astype(np.float64)
         nlen = np.hypot(nsum[..., 0], nsum[..., 1])
         unit = np.where(nlen[..., None] > 1e-9, nsum / np.maximum(nlen, 1e-9)[..., None], 0.0)

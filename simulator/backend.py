@@ -30,9 +30,9 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from game.camera import Camera
 from protocol.backend import GameBackend, Shot
 from protocol.gamestate import GameState
-from simulator.camera import Camera
 from simulator.launch import Launch, plan_launch
 from simulator.view import SceneView, camera_for, view_of
 
@@ -98,7 +98,7 @@ class SimulatorBackend(GameBackend):
 
     def sling_box(self) -> tuple[int, int, int, int]:
         """The rendered sling box (x, y, w, h), screen px."""
-        from simulator.camera import sling_box
+        from game.camera import sling_box
 
         return sling_box(self.camera(), self.levels[self._index].slingshot)
 
@@ -172,7 +172,7 @@ class SimulatorBackend(GameBackend):
         """Shoot with the AIBirds model's release point for ``launch_angle_deg`` (degrees, the
         drag direction) and tap ``tap_ms``; run to rest, calling ``on_frame`` with a screenshot
         every ``frame_every_s`` simulated seconds. Returns the outcome as a dict."""
-        from planner.trajectory import reference_point, release_point
+        from game.launch.aibirds2014 import reference_point, release_point
         from simulator.render import render
 
         self._settle()
@@ -297,7 +297,7 @@ def settle(world) -> float:
 def launch_angle_of(shot: Shot, box: tuple[int, int, int, int]) -> float:
     """The launch angle (degrees CCW, y up) a shot's release point makes with the sling's
     reference point."""
-    from planner.trajectory import reference_point
+    from game.launch.aibirds2014 import reference_point
 
     rx, ry = reference_point(box)
     relx, rely = shot.release if shot.release is not None else (shot.dx, shot.dy)

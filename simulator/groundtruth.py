@@ -154,7 +154,7 @@ def screenshot_truth(view: SceneView, image_name: str = "", level: str = "") -> 
     ``tnt_count``; ``birds`` count per type (``RedBird`` …, the bird on the sling included);
     ``bird_on_sling`` its type or None; ``blocks`` count per material; ``ground_y``.
     """
-    from planner.trajectory import reference_point
+    from game.launch.aibirds2014 import reference_point
 
     cam = view.camera
     pigs = []

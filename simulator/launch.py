@@ -1,7 +1,7 @@
 """From a protocol shot to the bird's initial state: the AIBirds launch model in world units.
 
 A shot is (focus point, release offset, tap time) in screen px (y down). The simulator makes the
-bird fly the parabola the AIBirds trajectory model (``planner.trajectory``;
+bird fly the parabola the AIBirds trajectory model (``game.launch.aibirds2014``;
 ../shared/trajectory.md) predicts for the rendered sling box, so an agent that aims with the
 real game's model hits where it aims:
 
@@ -27,7 +27,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from planner.trajectory import (
+from game.camera import Camera
+from game.launch.aibirds2014 import (
     DEFAULT_SCALE_FACTOR,
     STRETCH,
     TIME_UNIT_MS,
@@ -37,7 +38,6 @@ from planner.trajectory import (
     scene_scale,
 )
 from protocol.backend import Shot
-from simulator.camera import Camera
 
 #: The drag must start this close (px) to the sling's reference point.
 FOCUS_TOLERANCE_PX = 40.0

@@ -1,7 +1,7 @@
 """Screenshots of the simulated game: a world → an (H, W, 3) uint8 RGB image.
 
 The picture is what the fully zoomed-out Science Birds camera shows (../shared/science-birds.md
-§1.4; :mod:`simulator.camera`), flat-shaded in colours sampled from real AIBirds screenshots
+§1.4; :mod:`game.camera`), flat-shaded in colours sampled from real AIBirds screenshots
 (../shared/screenshots/), so one vision pipeline serves both: pale-blue sky over a dark-blue
 ground with a green grass line, brown hills (static platforms are drawn as hills: immovable
 terrain), tan wood, light-blue ice, grey stone, green pigs, the five birds (red, yellow, blue,
@@ -20,7 +20,7 @@ import functools
 import cv2
 import numpy as np
 
-from simulator.camera import Camera
+from game.camera import Camera
 from simulator.view import SceneView, queue_px, view_of
 
 #: Colours (R, G, B) sampled from the real game's screenshots (medians of labelled regions).

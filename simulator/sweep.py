@@ -1,7 +1,7 @@
 """Verify a level by brute force: shoot every launch angle of a range and record what kills.
 
 For each launch angle (degrees CCW from +x, y up: the drag direction of the AIBirds model, the
-release point of ``planner.trajectory.release_point``) a fresh world is loaded and settled as
+release point of ``game.launch.aibirds2014.release_point``) a fresh world is loaded and settled as
 the backend does, one bird is launched, and the world runs until the level is won or the scene
 rests. A kill is *direct* when the first pig dies no later than two steps after the bird first
 leaves its free parabola (the recorded flight is compared with the exact free flight of the
@@ -51,10 +51,10 @@ class AngleResult:
 def shoot_angle(level: object, angle_deg: float, tap_ms: int = 0, width: int = 840,
                 height: int = 480, limit_s: float = 12.0) -> AngleResult:
     """Load ``level`` fresh, settle it and shoot its first bird at ``angle_deg``."""
-    from planner.trajectory import reference_point, release_point
+    from game.camera import sling_box
+    from game.launch.aibirds2014 import reference_point, release_point
     from protocol.backend import Shot
     from simulator.backend import launch_bird, settle
-    from simulator.camera import sling_box
     from simulator.launch import plan_launch
     from simulator.view import camera_for
     from simulator.world import World

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from simulator.camera import Camera, sling_box
+from game.camera import Camera, sling_box
 
 #: Sprite kinds: block materials, static platforms, TNT, pigs, the five birds and eggs.
 KINDS: tuple[str, ...] = ("wood", "ice", "stone", "platform", "tnt", "pig",
@@ -166,13 +166,13 @@ def queue_px(view: SceneView) -> list[tuple[str, float, float, float, bool]]:
     with centre and radius in continuous screen px (y down; pixel i covers [i, i+1)).
 
     The bird on the sling sits on the sling box's reference point (whole pixels, as
-    ``planner.trajectory.reference_point`` gives it: the launch starts there); the queue
+    ``game.launch.aibirds2014.reference_point`` gives it: the launch starts there); the queue
     stands at the sling's foot (two rows above the box bottom: the ground row for a sling on
     the ground), to its left, nearest first.
     """
     if view.sling_box is None:
         return []
-    from planner.trajectory import reference_point
+    from game.launch.aibirds2014 import reference_point
 
     cam = view.camera
     x = view.sling_box[0]

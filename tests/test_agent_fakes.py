@@ -3,7 +3,7 @@
 No sockets. A level is won by a shot whose ``dx`` is the level's winning ``dx`` (so a fake
 decide function encodes its method in ``dx``); each level has ``birds`` birds, and running out
 of them is LOST. Screenshots are tiny arrays: pixel (0, 0) channel 0 holds the level number
-(0 = a blank screen), so :func:`fake_see` can build a real ``vision.scene.Scene`` from them.
+(0 = a blank screen), so :func:`fake_see` can build a real ``game.scene.Scene`` from them.
 """
 
 from __future__ import annotations
@@ -12,10 +12,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from agent.decider import FallbackPlan
+from game.scene import Pig, Scene, Sling
 from protocol.errors import ConnectionLost, ServerTerminated
 from protocol.gamestate import GameState
-from vision.scene import Pig, Scene, Sling
+from strategy.decider import FallbackPlan
 
 REBOUND_DX = -100
 DIRECT_DX = -50

@@ -17,10 +17,10 @@ from test_agent_fakes import (
 )
 
 from agent.loop import Agent, PlayConfig
-from agent.memory import ShotMemory
 from agent.reconnect import Backoff
 from agent.records import ShotLog
 from protocol.gamestate import GameState
+from strategy.memory import ShotMemory
 
 FAST = Backoff(initial_s=0.01, factor=2.0, max_delay_s=0.05, max_tries=4)
 
@@ -359,7 +359,7 @@ class TwoPigs(FakeClient):
 
 
 def see_pigs(image):
-    from vision.scene import Pig, Scene
+    from game.scene import Pig, Scene
 
     n = int(image[0, 0, 2])
     pigs = tuple(Pig(400.0 + 100 * k, 300.0, 8.0) for k in range(n))

@@ -10,12 +10,12 @@ import pytest
 from PIL import Image
 from test_agent_fakes import SLING, make_plan
 
-from agent.decider import Decider, FallbackPlan, NoSling, default_plan
 from agent.levels import LevelChooser, LevelSpecError, parse_level_spec, select_levels
 from agent.overlay_draw import draw_overlay
 from agent.reconnect import Backoff, ReconnectFailed, reconnect
+from game.scene import Pig, Scene
 from protocol.errors import ConnectionLost
-from vision.scene import Pig, Scene
+from strategy.decider import Decider, FallbackPlan, NoSling, default_plan
 
 
 # --- levels -------------------------------------------------------------------------------
@@ -224,7 +224,7 @@ def test_replay_writes_an_overlay_and_a_json_line_per_screenshot(tmp_path):
 
 # --- memory and exploration ----------------------------------------------------------------
 def test_scene_memory_outcomes_and_near_misses():
-    from agent.memory import ShotMemory, plan_key, scene_signature
+    from strategy.memory import ShotMemory, plan_key, scene_signature
 
     mem = ShotMemory()
     sig = mem.key(scene_signature(1, _scene()))
@@ -241,7 +241,7 @@ def test_scene_memory_outcomes_and_near_misses():
 
 
 def test_exploration_arcs_and_sweep_cover_the_range():
-    from agent.explore import model_arcs, sweep, sweep_angles
+    from strategy.explore import model_arcs, sweep, sweep_angles
 
     scene = Scene(840, 480, SLING, "", pigs=(Pig(700.0, 330.0, 8.0),))
     arcs = model_arcs(scene)
@@ -261,7 +261,7 @@ def test_exploration_arcs_and_sweep_cover_the_range():
 
 def test_fan_search_finds_a_pig_in_the_open():
     """On an empty field a fan of numeric flights reaches a pig on the ground directly."""
-    from agent.fan import fan_plans
+    from strategy.fan import fan_plans
 
     rep = np.zeros((480, 840, 3), np.uint8)
     rep[400:, :, 0] = 1  # ground
@@ -277,7 +277,7 @@ def test_fan_search_finds_a_pig_in_the_open():
 def test_fit_region_keeps_the_direction_and_passes_the_2014_region_check():
     import math
 
-    from agent.decider import MIN_DRAG_PX, fit_region
+    from strategy.decider import MIN_DRAG_PX, fit_region
 
     for angle in (-60.0, -45.0, -33.0, -20.0):
         rad = math.radians(angle)

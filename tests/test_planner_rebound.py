@@ -16,16 +16,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from test_planner_rules import ORIGIN, SCENES, G, V, build_scene  # noqa: E402
 
+from game.cells import Cell  # noqa: E402
 from planner.rebound import PlanError, PlanResult, SearchParams, plan_rebounds  # noqa: E402
 from planner.zones import (  # noqa: E402
-    GROUND,
-    HILL,
-    PIG,
     RepresentationError,
     ZoneGrid,
     check_representation,
     load_representation,
 )
+
+GROUND, HILL, PIG = Cell.GROUND, Cell.HILL, Cell.PIG
 
 
 def overlap(a, b) -> float:

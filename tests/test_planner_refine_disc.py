@@ -11,10 +11,13 @@ import json
 import numpy as np
 import pytest
 
+from game.cells import Cell
 from planner.flight import BIRD_RADIUS_PX, PixelScene, dilate_disc, fly_fan
 from planner.rebound import SearchParams, plan_rebounds
 from planner.refine import CORE_DEG, refine_intervals, robust_core, target_mask
-from planner.zones import GROUND, HILL, PIG, load_representation
+from planner.zones import load_representation
+
+GROUND, HILL, PIG = Cell.GROUND, Cell.HILL, Cell.PIG
 
 W, H = 200, 120
 #: a nearly weightless fan: straight rays, so the geometry is exact

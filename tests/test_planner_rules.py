@@ -16,8 +16,10 @@ import cv2
 import numpy as np
 import pytest
 
+from game.cells import Cell
 from planner.rebound import SearchParams, merge_intervals, plan_rebounds
-from planner.zones import GROUND, HILL, PIG
+
+GROUND, HILL, PIG = Cell.GROUND, Cell.HILL, Cell.PIG
 
 W, H = 420, 240
 GROUND_Y = 232  # first ground row (image px)

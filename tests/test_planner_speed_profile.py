@@ -1,7 +1,7 @@
 """The angle-dependent launch speed of the refinement (``SearchParams.speed_ref``).
 
 The real game launches at a speed that depends on the angle (the AIBirds table of
-``planner.trajectory``); the refinement can fly that instead of one constant speed.
+``game.launch.aibirds2014``); the refinement can fly that instead of one constant speed.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from planner import trajectory
+from game.launch import aibirds2014 as trajectory
 from planner.flight import PixelScene, fly_fan
 from planner.rebound import SearchParams, plan_rebounds
 from planner.refine import fly_fan_profiled, speed_factors, target_mask

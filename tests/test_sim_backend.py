@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from planner.trajectory import TrajectoryModel, reference_point, release_point
+from game.launch.aibirds2014 import TrajectoryModel, reference_point, release_point
 from protocol.backend import Shot
 from protocol.gamestate import GameState
 from simulator.backend import SimulatorBackend

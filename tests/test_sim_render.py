@@ -14,9 +14,9 @@ import cv2
 import numpy as np
 import pytest
 
-from planner.trajectory import reference_point
+from game.camera import Camera, sling_box
+from game.launch.aibirds2014 import reference_point
 from simulator.backend import SimulatorBackend
-from simulator.camera import Camera, sling_box
 from simulator.groundtruth import ground_truth_json, screenshot_truth
 from simulator.levels import bundled_level_paths, load_level, parse_level
 from simulator.render import PALETTE, render

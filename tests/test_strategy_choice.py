@@ -11,15 +11,8 @@ import time
 import numpy as np
 import pytest
 
-from planner.reachability import GROUND, HILL, STONE, WOOD
-from planner.strategy import (
-    RECHECK_SHARE,
-    NoShotError,
-    ShotPlan,
-    StrategyError,
-    choose_shot,
-)
-from planner.trajectory import (
+from game.cells import Cell
+from game.launch.aibirds2014 import (
     SPEEDS,
     TrajectoryModel,
     actual_angle_for_launch,
@@ -30,7 +23,14 @@ from planner.trajectory import (
     release_point,
     scene_scale,
 )
-from vision.scene import TNT, Bird, Pig, Scene, Sling
+from game.scene import TNT, Bird, Pig, Scene, Sling
+from strategy.rules import (
+    RECHECK_SHARE,
+    NoShotError,
+    ShotPlan,
+    StrategyError,
+    choose_shot,
+)
 
 SLING = Sling(179, 262, 18, 73)  # reference (188, 273), scale 91
 MODEL = TrajectoryModel()
@@ -38,7 +38,7 @@ MODEL = TrajectoryModel()
 
 def _open_rep(h: int = 480, w: int = 840) -> np.ndarray:
     rep = np.zeros((h, w, 3), np.uint8)
-    rep[420:, :, 0] = GROUND
+    rep[420:, :, 0] = Cell.GROUND
     return rep
 
 
@@ -55,7 +55,7 @@ def _scene(rep, pigs, bird="red", tnt=(), sling=SLING) -> Scene:
                  tnt=tuple(TNT(b) for b in tnt), ground_y=420, representation=rep)
 
 
-def _bunker(rep: np.ndarray, material: int = STONE) -> np.ndarray:
+def _bunker(rep: np.ndarray, material: int = Cell.STONE) -> np.ndarray:
     """A closed box around x 560–640 (walls and roof of ``material``): no direct path in."""
     rep[300:310, 540:660, 0] = material
     rep[300:420, 540:550, 0] = material
@@ -111,7 +111,7 @@ def test_direct_path_through_breakable_blocks_is_still_direct() -> None:
     rep = _with_pig(_open_rep(), 600, 411)
     flight = MODEL.flight(SLING.box, MODEL.solve(SLING.box, (600, 411))[0])
     y = int(flight.y_at(452))
-    rep[y - 30 : y + 30, 450:453, 0] = WOOD  # a 3 px plank
+    rep[y - 30 : y + 30, 450:453, 0] = Cell.WOOD  # a 3 px plank
     plan = choose_shot(_scene(rep, [(600, 411, 8)]), planner=_Recorder())
     assert plan.method == "direct" and "low arc" in plan.reason and "crossed wood" in plan.reason
 
@@ -140,8 +140,8 @@ def test_blocked_direct_path_asks_the_rebound_planner_in_its_units() -> None:
 def test_no_rebound_falls_back_to_the_most_exposed_pig() -> None:
     rep = _with_pig(_with_pig(_open_rep(), 600, 411), 300, 150, 6)
     rep = _bunker(rep)
-    rep[120:180, 262:272, 0] = STONE  # a stone shield in front of the second pig too
-    rep[100:200, 262:340, 0] = np.where(rep[100:200, 262:340, 0] == 9, 9, HILL)
+    rep[120:180, 262:272, 0] = Cell.STONE  # a stone shield in front of the second pig too
+    rep[100:200, 262:340, 0] = np.where(rep[100:200, 262:340, 0] == 9, 9, Cell.HILL)
     plan = choose_shot(_scene(rep, [(600, 411, 8), (300, 150, 6)]), planner=_Recorder())
     assert plan.method == "naive" and plan.target == (600.0, 411.0)
     assert "most exposed pig" in plan.reason
@@ -150,10 +150,10 @@ def test_no_rebound_falls_back_to_the_most_exposed_pig() -> None:
 
 def test_every_pig_behind_terrain_targets_the_structure_holding_most_pigs() -> None:
     rep = _open_rep()
-    rep[380:420, 600:700, 0] = WOOD  # a wooden structure with two pigs on it
+    rep[380:420, 600:700, 0] = Cell.WOOD  # a wooden structure with two pigs on it
     rep = _with_pig(_with_pig(rep, 620, 372), 680, 372)
-    rep[200:215, 330:840, 0] = HILL  # a terrain roof ...
-    rep[200:420, 330:345, 0] = HILL  # ... and wall: every direct path hits terrain
+    rep[200:215, 330:840, 0] = Cell.HILL  # a terrain roof ...
+    rep[200:420, 330:345, 0] = Cell.HILL  # ... and wall: every direct path hits terrain
     pigs = [(620, 372, 8), (680, 372, 8)]
     plan = choose_shot(_scene(rep, pigs), planner=_Recorder())
     assert (plan.method, plan.target_kind) == ("naive", "structure")
@@ -204,7 +204,7 @@ def test_no_sling_raises_and_no_pig_still_shoots() -> None:
     with pytest.raises(NoShotError, match="black screenshot"):
         choose_shot(empty)
     rep = _open_rep()
-    rep[380:420, 600:650, 0] = WOOD
+    rep[380:420, 600:650, 0] = Cell.WOOD
     plan = choose_shot(_scene(rep, []))
     assert (plan.method, plan.target_kind) == ("naive", "structure")
     plan = choose_shot(_scene(_open_rep(), []))
@@ -301,7 +301,7 @@ def test_a_tiny_budget_is_a_hard_bound_and_keeps_the_best_shot_so_far() -> None:
 
 
 def test_the_rebound_planner_gets_the_simulators_bounce() -> None:
-    from planner.strategy import REBOUND_FRICTION, REBOUND_RESTITUTION
+    from strategy.rules import REBOUND_FRICTION, REBOUND_RESTITUTION
 
     seen: list[dict] = []
 
@@ -317,9 +317,9 @@ def test_the_rebound_planner_gets_the_simulators_bounce() -> None:
 
 
 def test_the_bounce_constants_match_the_simulators_bounce_off_the_ground() -> None:
-    from planner.strategy import REBOUND_RESTITUTION
     from simulator.levels import bundled_level_paths, load_level
     from simulator.world import World
+    from strategy.rules import REBOUND_RESTITUTION
 
     paths = [p for p in bundled_level_paths() if p.name.startswith("btc_07")]
     if not paths:
@@ -339,9 +339,9 @@ def test_the_bounce_constants_match_the_simulators_bounce_off_the_ground() -> No
 def test_real_planner_flies_the_launch_models_table_speeds():
     """The strategy asks the real rebound planner to refine at each angle's own table speed
     (v_mid is the speed of table entry MID_SPEED_INDEX); stand-in planners get no extras."""
+    from game.launch.aibirds2014 import MID_SPEED_INDEX, SPEEDS
     from planner.rebound import plan_rebounds
-    from planner.strategy import _planner_kwargs
-    from planner.trajectory import MID_SPEED_INDEX, SPEEDS
+    from strategy.rules import _planner_kwargs
 
     params = _planner_kwargs(plan_rebounds)["params"]
     assert params.speed_ref == SPEEDS[MID_SPEED_INDEX]

@@ -5,19 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planner.naive import naive_shot, official_naive_choice, tap_percent
-from planner.reachability import (
-    GROUND,
-    HILL,
-    ICE,
-    STONE,
-    TNT,
-    WOOD,
+from game.cells import Cell
+from game.launch.aibirds2014 import TrajectoryModel, scene_scale
+from strategy.naive import naive_shot, official_naive_choice, tap_percent
+from strategy.reachability import (
     Penetration,
     check_direct_path,
     penetration_for,
 )
-from planner.trajectory import TrajectoryModel, scene_scale
 
 SLING = (179, 262, 18, 73)  # reference (188, 273), scale 91
 TARGET = (600.0, 410.0)
@@ -26,7 +21,7 @@ MODEL = TrajectoryModel()
 
 def _open() -> np.ndarray:
     rep = np.zeros((480, 840, 3), np.uint8)
-    rep[420:, :, 0] = GROUND
+    rep[420:, :, 0] = Cell.GROUND
     rep[402:419, 592:609, 0] = 9  # the pig
     return rep
 
@@ -58,14 +53,14 @@ def test_open_scene_is_free_and_arrives_at_the_pig() -> None:
 @pytest.mark.parametrize(
     ("type_id", "thickness", "free"),
     [
-        (ICE, 10, True),     # an ice block: passable
-        (ICE, 28, True),     # two ice blocks: 28 px < 0.35·91
-        (ICE, 45, False),    # a wall of ice: too much
-        (WOOD, 6, True),     # a thin plank
-        (WOOD, 20, False),   # a wooden block
-        (STONE, 3, False),   # stone never
-        (HILL, 3, False),    # hills never
-        (TNT, 6, False),     # TNT stops the bird
+        (Cell.ICE, 10, True),     # an ice block: passable
+        (Cell.ICE, 28, True),     # two ice blocks: 28 px < 0.35·91
+        (Cell.ICE, 45, False),    # a wall of ice: too much
+        (Cell.WOOD, 6, True),     # a thin plank
+        (Cell.WOOD, 20, False),   # a wooden block
+        (Cell.STONE, 3, False),   # stone never
+        (Cell.HILL, 3, False),    # hills never
+        (Cell.TNT, 6, False),     # TNT stops the bird
     ],
 )
 def test_materials_for_the_red_bird(type_id: int, thickness: int, free: bool) -> None:
@@ -76,20 +71,20 @@ def test_materials_for_the_red_bird(type_id: int, thickness: int, free: bool) ->
 
 
 def test_bird_types_differ_in_what_they_break() -> None:
-    ice = _wall_on_path(_open(), ICE, 45)
+    ice = _wall_on_path(_open(), Cell.ICE, 45)
     assert not _check(ice, "red").free and _check(ice, "blue").free
-    wood = _wall_on_path(_open(), WOOD, 20)
+    wood = _wall_on_path(_open(), Cell.WOOD, 20)
     assert not _check(wood, "red").free and _check(wood, "yellow").free
-    stone = _wall_on_path(_open(), STONE, 8)
+    stone = _wall_on_path(_open(), Cell.STONE, 8)
     assert not _check(stone, "yellow").free and _check(stone, "black").free
 
 
 def test_mixed_materials_share_one_energy_budget() -> None:
-    rep = _wall_on_path(_wall_on_path(_open(), ICE, 20, x0=400), WOOD, 5, x0=500)
+    rep = _wall_on_path(_wall_on_path(_open(), Cell.ICE, 20, x0=400), Cell.WOOD, 5, x0=500)
     # 20/31.85 + 5/9.1 > 1: the two would each pass alone, not together
     assert not _check(rep).free
-    assert _check(_wall_on_path(_open(), ICE, 20, x0=400)).free
-    assert _check(_wall_on_path(_open(), WOOD, 5, x0=500)).free
+    assert _check(_wall_on_path(_open(), Cell.ICE, 20, x0=400)).free
+    assert _check(_wall_on_path(_open(), Cell.WOOD, 5, x0=500)).free
 
 
 def test_below_the_image_is_ground_and_above_is_air() -> None:
@@ -107,15 +102,15 @@ def test_grazing_stone_with_the_bird_radius_blocks() -> None:
     rep = _open()
     for x in range(450, 460):  # a stone block whose bottom is 2 px above the centre line
         y = int(np.floor(flight.y_at(x + 1.0)))
-        rep[y - 40 : y - 2, x, 0] = STONE
+        rep[y - 40 : y - 2, x, 0] = Cell.STONE
     assert not _check(rep).free
     assert check_direct_path(rep, flight, TARGET, scale=91.0, clearance_px=0).free
 
 
 def test_exposure_ranks_obstructions() -> None:
-    assert _check(_wall_on_path(_open(), ICE, 10)).exposure < _check(
-        _wall_on_path(_open(), STONE, 10)).exposure < _check(
-        _wall_on_path(_open(), HILL, 10)).exposure
+    assert _check(_wall_on_path(_open(), Cell.ICE, 10)).exposure < _check(
+        _wall_on_path(_open(), Cell.STONE, 10)).exposure < _check(
+        _wall_on_path(_open(), Cell.HILL, 10)).exposure
 
 
 def test_penetration_validates() -> None:
@@ -148,11 +143,11 @@ def test_official_naive_choice_frequencies() -> None:
 
 def test_the_sling_box_is_ignored_and_terrain_is_counted() -> None:
     rep = _open()
-    rep[262:335, 179:197, 0] = HILL  # the sling misread as terrain around the launch point
+    rep[262:335, 179:197, 0] = Cell.HILL  # the sling misread as terrain around the launch point
     assert not _check(rep).free
     freed = check_direct_path(rep, _low_flight(), TARGET, scale=91.0, ignore_box=SLING)
     assert freed.free and freed.terrain_px == 0
-    hill = _wall_on_path(_open(), HILL, 10)
+    hill = _wall_on_path(_open(), Cell.HILL, 10)
     assert _check(hill).terrain_px >= 10
 
 
@@ -160,8 +155,8 @@ def test_the_targets_own_support_and_the_sling_platform_do_not_block() -> None:
     # the pig stands on a hill platform and the sling on a tower (both terrain): the low and the
     # high arc arrive at the pig's side before the support, and leave above the tower
     rep = _open()
-    rep[419:480, 560:640, 0] = HILL  # the pig's platform, flush with its bottom
-    rep[335:480, 150:230, 0] = HILL  # the sling's tower, under the sling box
+    rep[419:480, 560:640, 0] = Cell.HILL  # the pig's platform, flush with its bottom
+    rep[335:480, 150:230, 0] = Cell.HILL  # the sling's tower, under the sling box
     for angle in MODEL.solve(SLING, TARGET):
         check = check_direct_path(rep, MODEL.flight(SLING, angle), TARGET, scale=91.0,
                                   ignore_box=SLING)
@@ -176,6 +171,6 @@ def test_a_high_arc_through_a_roof_over_the_pig_is_blocked() -> None:
     flight = MODEL.flight(SLING, high)
     x = 585
     y = int(flight.y_at(x))
-    rep[y - 5 : 395, x - 5 : 660, 0] = HILL  # the roof box, open below (395–419)
+    rep[y - 5 : 395, x - 5 : 660, 0] = Cell.HILL  # the roof box, open below (395–419)
     check = check_direct_path(rep, flight, TARGET, scale=91.0, ignore_box=SLING)
     assert not check.free and check.blocker == "hill" and check.terrain_px > 10

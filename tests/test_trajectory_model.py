@@ -12,8 +12,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner import trajectory_cli
-from planner.trajectory import (
+from game import cli as trajectory_cli
+from game.launch.aibirds2014 import (
     ANGLE_THRESHOLDS_RAD,
     TIME_UNIT_MS,
     TrajectoryError,

@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 
 from benchmarks.vision import iou, match_pigs
+from game.scene import Scene
 from vision.image_io import read_rgb
 from vision.pipeline import analyse
-from vision.scene import Scene
 
 
 @pytest.fixture(scope="module")

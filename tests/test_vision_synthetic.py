@@ -7,8 +7,8 @@ import cv2
 import numpy as np
 import pytest
 
+from game.scene import Scene
 from vision.pipeline import analyse
-from vision.scene import Scene
 
 SKY = (224, 240, 248)
 EARTH = (16, 32, 80)

@@ -1,1 +1,1 @@
-"""Vision: 840x480 (or any size) RGB screenshots to a :class:`vision.scene.Scene`."""
+"""Vision: 840x480 (or any size) RGB screenshots to a :class:`game.scene.Scene`."""

@@ -10,9 +10,9 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from game.scene import Bird, Sling
 from vision.colours import Colour
 from vision.pigs import split_discs
-from vision.scene import Bird, Sling
 
 BIRD_CLASSES: dict[str, Colour] = {
     "red": Colour.RED,

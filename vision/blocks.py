@@ -14,9 +14,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from game.scene import TNT, Block
 from vision.colours import Colour
 from vision.components import components
-from vision.scene import TNT, Block
 
 MATERIAL_CLASSES: dict[str, tuple[Colour, ...]] = {
     "wood": (Colour.WOOD, Colour.SLING),

@@ -25,25 +25,27 @@ from functools import lru_cache
 
 import numpy as np
 
+from game.cells import Cell
+
 
 class Colour(IntEnum):
-    """Pixel classes. Ids 0–12 and 18 equal the BTC representation type ids."""
+    """Pixel classes; ids 0–12 and 18 are the representation's :class:`game.cells.Cell` ids."""
 
-    BACKGROUND = 0
-    GROUND = 1
-    HILL = 2
-    SLING = 3  # the slingshot's brown wood (also its platform, shaded wood edges)
-    RED = 4
-    YELLOW = 5
-    BLUE = 6
-    BLACK = 7  # neutral near-black: black birds, outlines
-    WHITE = 8  # neutral near-white: white birds, clouds, trajectory dots
-    PIG = 9
-    ICE = 10
-    WOOD = 11
-    STONE = 12
+    BACKGROUND = int(Cell.BACKGROUND)
+    GROUND = int(Cell.GROUND)
+    HILL = int(Cell.HILL)
+    SLING = int(Cell.SLING)  # the slingshot's brown wood (also its platform, shaded wood edges)
+    RED = int(Cell.RED)
+    YELLOW = int(Cell.YELLOW)
+    BLUE = int(Cell.BLUE)
+    BLACK = int(Cell.BLACK)  # neutral near-black: black birds, outlines
+    WHITE = int(Cell.WHITE)  # neutral near-white: white birds, clouds, trajectory dots
+    PIG = int(Cell.PIG)
+    ICE = int(Cell.ICE)
+    WOOD = int(Cell.WOOD)
+    STONE = int(Cell.STONE)
     OTHER = 13
-    TNT = 18
+    TNT = int(Cell.TNT)
     GRASS = 20
     SKY = 21  # the sky's own blue that would otherwise read as ice
 

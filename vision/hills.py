@@ -9,8 +9,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from game.scene import Hill
 from vision.colours import Colour
-from vision.scene import Hill
 
 #: smallest hill area, as a fraction of the screenshot's area
 MIN_AREA_FRACTION = 150 / (840 * 480)

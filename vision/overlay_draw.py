@@ -1,6 +1,6 @@
 """Annotated copies of screenshots: boxes, labels, the sling's reference point, a zone grid.
 
-Drawing only; every coordinate is screen pixels (y down) from a :class:`vision.scene.Scene`.
+Drawing only; every coordinate is screen pixels (y down) from a :class:`game.scene.Scene`.
 """
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from vision.scene import Scene
+from game.scene import Scene
 
 #: RGB colours of the annotations
 COLOURS: dict[str, tuple[int, int, int]] = {

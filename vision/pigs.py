@@ -10,9 +10,9 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from game.scene import Pig
 from vision.colours import Colour
 from vision.components import components
-from vision.scene import Pig
 
 #: smallest pig radius in px at the 840x480 fully-zoomed-out view, relative to the height
 MIN_RADIUS_FRACTION = 3.0 / 480

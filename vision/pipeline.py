@@ -1,4 +1,4 @@
-"""Screenshot -> :class:`vision.scene.Scene`: the whole vision pipeline in one call.
+"""Screenshot -> :class:`game.scene.Scene`: the whole vision pipeline in one call.
 
 :func:`analyse` takes an (H, W, 3) uint8 RGB array of any size (840×480 Chrome, 640×480
 Science Birds, simulator renders), classifies every pixel through the colour table once, then
@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from game.cells import Cell
+from game.scene import Scene
 from vision import representation as rep
 from vision.birds import birds_mask, find_birds
 from vision.blocks import find_blocks, find_tnt
@@ -27,7 +29,6 @@ from vision.colours import Colour, build_lut, classify
 from vision.hills import find_hills
 from vision.layout import ground_row, hud_rows, scene_mask
 from vision.pigs import find_pigs
-from vision.scene import Scene
 from vision.slingshot import find_sling
 
 log = logging.getLogger(__name__)
@@ -125,7 +126,7 @@ def _analyse(image: np.ndarray, lut: np.ndarray) -> Scene:
                            tnt=tnt_mask, sling=sling_region, pigs=pig_mask, birds=bird_types)
     types = _to_image(band_types, y0, height)
     if ground_y is not None:
-        types[y1:] = rep.GROUND
+        types[y1:] = Cell.GROUND
     representation = rep.encode(types)
     sling = None if sling_b is None else replace(sling_b, y=sling_b.y + y0)
     reason = ""

@@ -23,8 +23,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-GROUND, HILL, SLING, PIG, ICE, WOOD, STONE, TNT = 1, 2, 3, 9, 10, 11, 12, 18
-MATERIAL_TYPES: dict[str, int] = {"ice": ICE, "wood": WOOD, "stone": STONE}
+from game.cells import FLIGHT_FREE, MATERIAL_CELLS, Cell
 
 
 def paint(shape: tuple[int, int], *, ground_y: int | None = None,
@@ -39,12 +38,12 @@ def paint(shape: tuple[int, int], *, ground_y: int | None = None,
     """
     types = np.zeros(shape, np.uint8)
     if ground_y is not None:
-        types[max(0, ground_y):] = GROUND
+        types[max(0, ground_y):] = Cell.GROUND
     if hills is not None:
-        types[hills] = HILL
+        types[hills] = Cell.HILL
     for material, mask in (blocks or {}).items():
-        types[mask] = MATERIAL_TYPES[material]
-    for mask, type_id in ((tnt, TNT), (sling, SLING), (pigs, PIG)):
+        types[mask] = MATERIAL_CELLS[material]
+    for mask, type_id in ((tnt, Cell.TNT), (sling, Cell.SLING), (pigs, Cell.PIG)):
         if mask is not None:
             types[mask] = type_id
     if birds is not None:
@@ -72,7 +71,7 @@ def encode(types: np.ndarray) -> np.ndarray:
     out = np.zeros((h, w, 3), np.uint8)
     out[..., 0] = types
     # surfaces are those of obstacles: the sling and the birds are flown through (planner.zones)
-    solid = (types > 0) & ((types < SLING) | (types > 8))
+    solid = ~np.isin(types, FLIGHT_FREE)
     if not solid.any():
         return out
     pad = np.pad(solid, 1, mode="edge")

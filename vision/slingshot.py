@@ -14,9 +14,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from game.scene import Sling
 from vision.colours import Colour
 from vision.components import components
-from vision.scene import Sling
 
 log = logging.getLogger(__name__)
 

@@ -22,14 +22,14 @@ from typing import Any
 
 import numpy as np
 
-from agent.decider import FallbackPlan, plan_from_release, sling_box
+from game.cells import Cell
+from strategy.decider import FallbackPlan, plan_from_release, sling_box
 
 log = logging.getLogger(__name__)
 
 FAN_LO_DEG = -60.0
 FAN_HI_DEG = 80.0
 FAN_STEP_DEG = 0.1
-PIG_TYPE = 9
 
 
 def _runs(hit: np.ndarray) -> list[tuple[int, int]]:
@@ -66,16 +66,16 @@ def fan_plans(
     ``scene`` needs ``sling``, ``pigs`` and an (H, W, 3) uint8 ``representation``. Pigs are
     tried from the sling outwards until ``budget_s`` is spent.
     """
-    from planner.flight import PixelScene, fly_fan
-    from planner.refine import target_mask
-    from planner.strategy import REBOUND_FRICTION, REBOUND_RESTITUTION
-    from planner.trajectory import (
+    from game.launch.aibirds2014 import (
         is_flyable,
         launch_angle_for_actual,
         planner_physics,
         reference_point,
         release_point,
     )
+    from planner.flight import PixelScene, fly_fan
+    from planner.refine import target_mask
+    from strategy.rules import REBOUND_FRICTION, REBOUND_RESTITUTION
 
     start = clock()
     sling = sling_box(scene)
@@ -94,7 +94,7 @@ def fan_plans(
     for pig in sorted(pigs, key=lambda p: abs(p.x - rx)):
         if clock() - start > budget_s:
             break
-        mask = target_mask(pixels, (pig.x, pig.y), PIG_TYPE)
+        mask = target_mask(pixels, (pig.x, pig.y), Cell.PIG)
         hit = np.zeros(angles.size, bool)
         bounces = np.zeros(angles.size, np.int32)
         for v in np.unique(speeds[flyable]):

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from agent.decider import FallbackPlan, plan_from_release, sling_box
+from strategy.decider import FallbackPlan, plan_from_release, sling_box
 
 
 def model_arcs(scene: Any) -> list[FallbackPlan]:
@@ -23,7 +23,7 @@ def model_arcs(scene: Any) -> list[FallbackPlan]:
     >>> [(p.method, round(p.launch_angle_deg)) for p in plans]
     [('arc', 18), ('arc', 69)]
     """
-    from planner.trajectory import TrajectoryModel, reference_point, release_point
+    from game.launch.aibirds2014 import TrajectoryModel, reference_point, release_point
 
     sling = sling_box(scene)
     pigs = list(getattr(scene, "pigs", ()) or ())
@@ -75,7 +75,7 @@ def sweep_angles(n: int = SWEEP_SHOTS, lo: float = SWEEP_LO_DEG, hi: float = SWE
 def sweep(scene: Any, n: int = SWEEP_SHOTS) -> list[FallbackPlan]:
     """The exploration sweep: one shot per :func:`sweep_angles` angle, no tap; ``[]`` without
     a sling. Used when the plan, the deep plan, the arcs and the fan all missed on a scene."""
-    from planner.trajectory import reference_point, release_point
+    from game.launch.aibirds2014 import reference_point, release_point
 
     sling = sling_box(scene)
     if sling is None:

@@ -68,7 +68,7 @@ def trajectory_report(
     >>> r["reference_point"], r["scale"], r["shots"][0]["dx"], r["shots"][0]["tap_ms"]
     ([188, 273], 91, -725, 787)
     """
-    from planner.trajectory import (
+    from game.launch.aibirds2014 import (
         TrajectoryModel,
         reference_point,
         release_angle,
@@ -92,7 +92,7 @@ def trajectory_report(
 
 
 def _run(args: argparse.Namespace) -> int:
-    from planner.trajectory import TrajectoryError
+    from game.launch.aibirds2014 import TrajectoryError
 
     try:
         report = trajectory_report(args.sling, args.target, args.tap_percent, args.scale_factor)

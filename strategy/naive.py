@@ -16,7 +16,7 @@ import random
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from planner.trajectory import TrajectoryModel, release_angle, release_point
+from game.launch.aibirds2014 import TrajectoryModel, release_angle, release_point
 
 #: Tap percentages (inclusive ranges) per bird type; None: no tap.
 TAP_PERCENT_RANGES: dict[str, tuple[int, int] | None] = {
@@ -96,7 +96,7 @@ def naive_shot(
     ``high`` asks for the high arc (the low one is used when there is only one); ``tap`` is the
     tap percentage (default: the middle of the bird's range, see :func:`tap_percent`);
     ``nearest`` picks the integer release point closest to the angle instead of the official
-    truncation (see :func:`planner.trajectory.release_point`).
+    truncation (see :func:`game.launch.aibirds2014.release_point`).
 
     >>> s = naive_shot((179, 262, 18, 73), (560, 330), bird="yellow", tap=60)
     >>> s.release, s.tap_ms, s.high, s.reachable

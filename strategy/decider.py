@@ -1,12 +1,12 @@
 """From a scene to a shot, with every fallback the loop needs.
 
 :class:`Decider` is the ``decide(scene, budget_s) -> plan`` function the loop calls. It asks
-``planner.strategy.choose_shot`` for the chosen strategy; when that fails (an exception other
+``strategy.rules.choose_shot`` for the chosen strategy; when that fails (an exception other
 than "no sling") it asks for the naive shot; when that fails too it makes :func:`default_plan`,
 a 45° shot at the rightmost pig (or straight ahead). Each fallback is one log line and is
 named in the plan's ``reason`` (prefixed ``fallback:``).
 
-A plan is duck-typed like ``planner.strategy.ShotPlan``: ``method``, ``target`` (x, y) px,
+A plan is duck-typed like ``strategy.rules.ShotPlan``: ``method``, ``target`` (x, y) px,
 ``target_kind``, ``interval_deg``, ``launch_angle_deg``, ``focus`` (fx, fy), ``release``
 (x, y), ``dx``, ``dy``, ``tap_ms``, ``reason``, ``decision_s``. Screen pixels, y down; angles
 degrees CCW from +x in the y-up frame.
@@ -37,7 +37,7 @@ class NoSling(Exception):
 
 @dataclass(frozen=True)
 class FallbackPlan:
-    """A shot made without the planner, in the fields of ``planner.strategy.ShotPlan``."""
+    """A shot made without the planner, in the fields of ``strategy.rules.ShotPlan``."""
 
     target: tuple[float, float] | None
     target_kind: str
@@ -122,7 +122,7 @@ def plan_from_release(sling: tuple[int, int, int, int], release: tuple[int, int]
                       **fields: Any) -> FallbackPlan:
     """:func:`plan_at` from the sling's reference point (rounded to whole px) to ``release``,
     at the launch angle of that integer release point (degrees CCW from +x, y up)."""
-    from planner.trajectory import reference_point, release_angle
+    from game.launch.aibirds2014 import reference_point, release_angle
 
     rx, ry = reference_point(sling)
     focus = (int(round(rx)), int(round(ry)))
@@ -179,7 +179,7 @@ def _mark_fallback(plan: Any, why: str) -> Any:
 class Decider:
     """``decide(scene, budget_s) -> plan`` for one strategy, with the naive/default fallbacks.
 
-    ``choose`` defaults to ``planner.strategy.choose_shot`` (imported on first use); it is
+    ``choose`` defaults to ``strategy.rules.choose_shot`` (imported on first use); it is
     called as ``choose(scene, strategy=…, budget_s=…, edge=…)``. Raises :class:`NoSling`
     when the scene has no sling — the loop handles that (zoom out, retry, reuse a sling).
     """
@@ -204,7 +204,7 @@ class Decider:
         self._rng = random.Random(seed)
 
     def _chooser(self) -> tuple[Callable[..., Any], type[BaseException]]:
-        from planner.strategy import NoShotError, choose_shot
+        from strategy.rules import NoShotError, choose_shot
 
         if self._choose is not None:
             return self._choose, NoShotError

@@ -103,7 +103,7 @@ def sling_box(camera: Camera, slingshot_xy: tuple[float, float]) -> tuple[int, i
     at ``slingshot_xy`` (world units, y up).
 
     Its reference point ``(x + 0.5·w, y + 0.65·w)`` lies within 0.5 px of the bird's rest point
-    (``planner.trajectory.reference_point`` truncates it to whole pixels; the launch starts
+    (``game.launch.aibirds2014.reference_point`` truncates it to whole pixels; the launch starts
     there).
 
     >>> sling_box(Camera(), (-8.0, -2.5))

@@ -1,9 +1,9 @@
 """Is a direct shot free? The model's parabola checked against the representation's solid pixels.
 
-A **direct** shot flies the launch model's drag-free parabola (:class:`planner.trajectory.Flight`)
-from the reference point to the target. This module walks that parabola over the representation
-image ((H, W, 3) uint8, channel 0 the BTC type id, screen px, y down) and reports what it crosses
-before it arrives.
+A **direct** shot flies the launch model's drag-free parabola
+(:class:`game.launch.aibirds2014.Flight`) from the reference point to the target. This module
+walks that parabola over the representation image ((H, W, 3) uint8, channel 0 the cell id,
+screen px, y down) and reports what it crosses before it arrives.
 
 What counts as passable (the bird breaks through it), per bird: each material has an allowance,
 in units of the scene scale ``s`` (px per model unit, ~90 px on a zoomed-out Chrome screen), and
@@ -28,16 +28,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.trajectory import Flight
+from game.cells import BLOCKS, CELL_NAMES, FLIGHT_FREE, Cell
+from game.launch.aibirds2014 import Flight
 
-BACKGROUND, GROUND, HILL, SLING, PIG, ICE, WOOD, STONE, TNT = 0, 1, 2, 3, 9, 10, 11, 12, 18
-_FREE = (BACKGROUND, SLING, 4, 5, 6, 7, 8, PIG)
-_HARD = (GROUND, HILL, TNT)
-MATERIAL_IDS = {"ice": ICE, "wood": WOOD, "stone": STONE}
-TYPE_NAMES = {0: "background", 1: "ground", 2: "hill", 3: "sling", 9: "pig", 10: "ice",
-              11: "wood", 12: "stone", 18: "tnt"}
+_FREE = (*FLIGHT_FREE, Cell.PIG)
+_HARD = (Cell.GROUND, Cell.HILL, Cell.TNT)
 #: Obstruction weights per crossed pixel for ranking how exposed a target is (hard = 50).
-EXPOSURE_WEIGHTS = {ICE: 1.0, WOOD: 2.0, STONE: 4.0, TNT: 4.0, HILL: 50.0, GROUND: 50.0}
+EXPOSURE_WEIGHTS = {Cell.ICE: 1.0, Cell.WOOD: 2.0, Cell.STONE: 4.0, Cell.TNT: 4.0,
+                    Cell.HILL: 50.0, Cell.GROUND: 50.0}
 
 
 @dataclass(frozen=True)
@@ -59,7 +57,8 @@ class Penetration:
 
     def allowance(self, type_id: int) -> float:
         """Allowance (scale units) for a type id; 0 for anything that is not a breakable block."""
-        return {ICE: self.ice, WOOD: self.wood, STONE: self.stone}.get(int(type_id), 0.0)
+        allowances = {Cell.ICE: self.ice, Cell.WOOD: self.wood, Cell.STONE: self.stone}
+        return allowances.get(int(type_id), 0.0)
 
 
 #: Per bird type (the red bird's values for unknown birds).
@@ -129,10 +128,10 @@ def _types_at(types: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.ndarra
     px = np.floor(pts[:, 0]).astype(np.int64)
     py = np.floor(pts[:, 1]).astype(np.int64)
     in_x = (px >= 0) & (px < w)
-    out = np.full(len(pts), BACKGROUND, np.int64)
+    out = np.full(len(pts), Cell.BACKGROUND, np.int64)
     ok = in_x & (py >= 0) & (py < h)
     out[ok] = types[py[ok], px[ok]]
-    out[in_x & (py >= h)] = GROUND
+    out[in_x & (py >= h)] = Cell.GROUND
     return out, in_x
 
 
@@ -145,7 +144,7 @@ def check_direct_path(
     arrive_px: float = 6.0,
     penetration: Penetration | None = None,
     clearance_px: float | None = None,
-    target_type: int | None = PIG,
+    target_type: int | None = Cell.PIG,
     ignore_box: Sequence[int] | None = None,
 ) -> PathCheck:
     """Walk ``flight`` (screen px) towards ``target`` (x, y) over ``representation``.
@@ -164,7 +163,7 @@ def check_direct_path(
     if ignore_box is not None:
         bx, by, bw, bh = (int(v) for v in ignore_box)
         types = types.copy()
-        types[max(0, by): max(0, by + bh), max(0, bx): max(0, bx + bw)] = BACKGROUND
+        types[max(0, by): max(0, by + bh), max(0, bx): max(0, bx + bw)] = Cell.BACKGROUND
     pen = penetration or Penetration()
     clearance = 0.03 * scale if clearance_px is None else clearance_px
     tx, ty = float(target[0]), float(target[1])
@@ -181,7 +180,7 @@ def check_direct_path(
     norm[norm == 0] = 1.0
     perp = np.stack([-d[:, 1] / norm, d[:, 0] / norm], axis=1)
     hard_types = tuple(
-        t for t in _HARD + tuple(m for m in (ICE, WOOD, STONE) if pen.allowance(m) <= 0)
+        t for t in _HARD + tuple(m for m in BLOCKS if pen.allowance(m) <= 0)
         if t != target_type
     )
     side_hard = np.zeros(len(pts), bool)
@@ -200,9 +199,9 @@ def check_direct_path(
     new_cell[1:] = np.any(cells[1:] != cells[:-1], axis=1)
     hard = np.isin(centre, hard_types) | side_hard
     allow = np.zeros(len(pts))
-    for tid in (ICE, WOOD, STONE):
+    for tid in (Cell.ICE, Cell.WOOD, Cell.STONE):
         allow[centre == tid] = pen.allowance(tid)
-    breakable = np.isin(centre, (ICE, WOOD, STONE)) & (allow > 0) & ~side_hard
+    breakable = np.isin(centre, (Cell.ICE, Cell.WOOD, Cell.STONE)) & (allow > 0) & ~side_hard
     blocks_now = hard
     cost = np.where(breakable & new_cell, 1.0 / np.maximum(allow * scale, 1e-9), 0.0)
     energy = np.cumsum(cost)
@@ -213,13 +212,13 @@ def check_direct_path(
     for tid, wgt in EXPOSURE_WEIGHTS.items():
         weights[(centre == tid) & new_cell] = wgt
     exposure = float(weights[:arrive].sum())
-    terrain_px = int(np.sum(np.isin(centre[:arrive], (HILL, GROUND)) & new_cell[:arrive]))
+    terrain_px = int(np.sum(np.isin(centre[:arrive], (Cell.HILL, Cell.GROUND)) & new_cell[:arrive]))
     end = int(np.argmax(fail)) if fail.any() else stop
     crossed: dict[str, int] = {}
     seg = centre[:end][new_cell[:end]]
     for tid in np.unique(seg):
-        if int(tid) in (ICE, WOOD, STONE, TNT, HILL, GROUND):
-            crossed[TYPE_NAMES[int(tid)]] = int(np.sum(seg == tid))
+        if int(tid) in (Cell.ICE, Cell.WOOD, Cell.STONE, Cell.TNT, Cell.HILL, Cell.GROUND):
+            crossed[CELL_NAMES[int(tid)]] = int(np.sum(seg == tid))
     if fail.any():
         tid = int(centre[end])
         if side_hard[end] and tid not in hard_types:
@@ -229,7 +228,7 @@ def check_direct_path(
                 if int(side[0]) in hard_types:
                     tid = int(side[0])
                     break
-        name = TYPE_NAMES.get(tid, str(tid))
+        name = CELL_NAMES.get(tid, str(tid))
         energy_used = math.inf if blocks_now[end] else float(energy[end])
         return PathCheck(False, (int(pts[end, 0]), int(pts[end, 1])), name, energy_used, crossed,
                          exposure, terrain_px)

@@ -1,9 +1,9 @@
 """Which shot to take on a scene: the quick plan, or — with a memory — what experience says.
 
 :class:`ShotChooser` wraps the ``decide(scene, budget_s) -> plan`` function. Without a
-:class:`~agent.memory.ShotMemory` it just decides (with the default shot when ``decide``
+:class:`~strategy.memory.ShotMemory` it just decides (with the default shot when ``decide``
 fails). With one it goes down this list and takes the first plan that has not missed on this
-scene (see :mod:`agent.memory` for why):
+scene (see :mod:`strategy.memory` for why):
 
 1. ``remembered`` — a plan that made progress here before;
 2. ``quick`` (or ``cached``: the quick plan of an earlier visit) — if it aims (direct/rebound);
@@ -24,9 +24,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from agent.decider import NoSling, default_plan
-from agent.memory import ShotMemory, Tried, scene_signature
 from protocol.gamestate import GameState
+from strategy.decider import NoSling, default_plan
+from strategy.memory import ShotMemory, Tried, scene_signature
 
 Decide = Callable[[Any, float], Any]
 Ideas = Callable[[Any, float], list[Any]]

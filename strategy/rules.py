@@ -1,18 +1,18 @@
 """Which shot to take: direct if free, else around the corner, else the naive fallback.
 
-:func:`choose_shot` turns a scene (vision's :class:`vision.scene.Scene`, or anything with the
+:func:`choose_shot` turns a scene (vision's :class:`game.scene.Scene`, or anything with the
 same attributes) into a :class:`ShotPlan` that says what it aims at, how, and why.
 
 Frames: screen pixels (x right, y down) for every point; angles in degrees counter-clockwise from
 +x with y up. ``ShotPlan.launch_angle_deg`` and ``interval_deg`` are **launch** (drag) angles;
 the rebound planner's intervals are **actual** flight directions and are converted with
-:func:`planner.trajectory.launch_angle_for_actual`.
+:func:`game.launch.aibirds2014.launch_angle_for_actual`.
 
 The full strategy, in order (every step's outcome goes into ``ShotPlan.reason``/``log``):
 
 1. **Direct.** For each pig (and each TNT box whose blast — :data:`TNT_REACH_SCALE` × scale px —
    reaches a pig), the launch model's low and high arcs are checked against the representation
-   (:func:`planner.reachability.check_direct_path`: ice and thin wood are passable by material,
+   (:func:`strategy.reachability.check_direct_path`: ice and thin wood are passable by material,
    stone/hills/ground/TNT never). TNT reaching two or more pigs comes first, then a pig (the low
    arc unless it spends more than half the bird's energy on blocks, then the least material),
    then TNT reaching one pig.
@@ -43,15 +43,8 @@ from typing import Any
 
 import numpy as np
 
-from planner import naive
-from planner.reachability import (
-    PIG,
-    TNT,
-    PathCheck,
-    check_direct_path,
-    penetration_for,
-)
-from planner.trajectory import (
+from game.cells import BLOCKS, Cell
+from game.launch.aibirds2014 import (
     MID_SPEED_INDEX,
     SPEEDS,
     TrajectoryModel,
@@ -63,6 +56,12 @@ from planner.trajectory import (
     release_angle,
     release_point,
     scene_scale,
+)
+from strategy import naive
+from strategy.reachability import (
+    PathCheck,
+    check_direct_path,
+    penetration_for,
 )
 
 METHODS = ("direct", "rebound", "naive")
@@ -168,7 +167,7 @@ class ShotPlan:
         }
 
 
-# -- reading the scene (duck-typed: vision.scene.Scene or a stand-in) ---------------------------
+# -- reading the scene (duck-typed: game.scene.Scene or a stand-in) ---------------------------
 def _sling_box(scene: Any) -> tuple[int, int, int, int]:
     sling = getattr(scene, "sling", None)
     if sling is None:
@@ -209,7 +208,7 @@ def _structures(scene: Any, scale: float) -> list[tuple[int, int, int, int]]:
     rep = getattr(scene, "representation", None)
     gap = max(1, int(round(0.1 * scale)))
     if rep is not None:
-        mask = np.isin(rep[..., 0], (10, 11, 12, TNT)).astype(np.uint8)
+        mask = np.isin(rep[..., 0], (*BLOCKS, Cell.TNT)).astype(np.uint8)
     else:
         w, h = int(getattr(scene, "width", 0)), int(getattr(scene, "height", 0))
         boxes = [getattr(b, "bbox", None) for b in getattr(scene, "blocks", ())]
@@ -307,7 +306,8 @@ def _direct_checks(
             check = check_direct_path(
                 rep, flight, target.point, scale=scale,
                 arrive_px=max(4.0, 0.6 * target.r), penetration=penetration_for(bird),
-                target_type=TNT if target.kind == "tnt" else PIG if target.kind == "pig" else None,
+                target_type=(Cell.TNT if target.kind == "tnt" else Cell.PIG if target.kind == "pig"
+                             else None),
                 ignore_box=sling,
             )
         out.append(_Direct(target, rad, k == 1, check))
@@ -660,7 +660,7 @@ def _planner_kwargs(planner: Callable[..., Any]) -> dict[str, Any]:
 
 
 def _type_of(target: _Target) -> int:
-    return TNT if target.kind == "tnt" else PIG
+    return Cell.TNT if target.kind == "tnt" else Cell.PIG
 
 
 class _OwnSpeedCheck:

@@ -8,8 +8,8 @@ starts every attempt from the same scene), so a scene seen before is recognised 
 - when the quick plan is only the naive fallback, or it missed before, thinks once more with
   the deep budget (the rebound search often needs more than the quick budget);
 - when that finds nothing either, tries the launch model's plain low and high arcs at each pig
-  (:mod:`agent.explore`: the path check may be stricter than the game), then the numeric fan
-  search (:mod:`agent.fan`), widest hitting run first, then a coarse-to-fine sweep of launch
+  (:mod:`strategy.explore`: the path check may be stricter than the game), then the numeric fan
+  search (:mod:`strategy.fan`), widest hitting run first, then a coarse-to-fine sweep of launch
   angles (skipping angles within 1° of a miss);
 - never repeats a plan that missed on that scene: when every plan it has missed, it explores
   with the official naive agent's random shot.
