@@ -6,10 +6,10 @@ integer vertices in the same frame, outer outline, no repeated closing vertex.
 
 >>> s = Sling(179, 262, 18, 73)
 >>> s.reference_point, s.scale
-((188.0, 273.7), 91)
+((188.0, 273.0), 91)
 >>> scene = Scene(840, 480, s, "", pigs=(Pig(560.0, 330.0, 8.0),))
 >>> scene.to_json()["reference_point"]
-[188.0, 273.7]
+[188.0, 273.0]
 """
 
 from __future__ import annotations
@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
+from game.launch import aibirds2014
 
 BIRD_TYPES: tuple[str, ...] = ("red", "yellow", "blue", "black", "white")
 MATERIALS: tuple[str, ...] = ("wood", "ice", "stone")
@@ -51,8 +53,9 @@ def _check_polygon(name: str, polygon: tuple) -> Polygon:
 class Sling:
     """The slingshot's bounding box in screen pixels (y down).
 
-    ``reference_point`` is the AIBirds focus point (x + 0.5·w, y + 0.65·w) — the y offset uses
-    the width, as the official trajectory model does; ``scale`` is w + h (pixels per model unit).
+    ``reference_point`` is the AIBirds focus point (x + 0.5·w, y + 0.65·w) truncated to whole
+    pixels — the y offset uses the width — as defined once in
+    :func:`game.launch.aibirds2014.reference_point`; ``scale`` is w + h (pixels per model unit).
     """
 
     x: int
@@ -72,7 +75,7 @@ class Sling:
 
     @property
     def reference_point(self) -> tuple[float, float]:
-        return (self.x + 0.5 * self.w, round(self.y + 0.65 * self.w, 6))
+        return aibirds2014.reference_point(self.box)
 
     @property
     def scale(self) -> int:

@@ -173,7 +173,7 @@ def test_json_record_has_the_cli_keys():
                 "blocks", "tnt", "hills", "ground_y"):
         assert key in record
     s = record["sling"]
-    assert record["reference_point"] == [s["x"] + 0.5 * s["w"], s["y"] + 0.65 * s["w"]]
+    assert record["reference_point"] == [int(s["x"] + 0.5 * s["w"]), int(s["y"] + 0.65 * s["w"])]
     assert record["scale"] == s["w"] + s["h"]
 
 
