@@ -20,18 +20,19 @@ import argparse
 import json
 import os
 import platform
+import sys
 import time
 from pathlib import Path
 
+# The game model of these scenes is the planner's default (planner.defaults: the launch speed
+# follows the AIBirds table, the scenes' velocity being that of table speed 2.763, each run of
+# hits keeps its 0.5° core). planner.defaults imports nothing; the planner itself (numpy,
+# OpenCV: 110 ms) is imported in the functions, since every `cornershot` start imports this
+# module to build its parser.
+from planner.defaults import CORE_DEG, MAX_EXPANSIONS, SPEED_REF
+
 #: published figure for the authors' implementation on the same scenes (scenes' README)
 REFERENCE_US_PER_EXPANSION = 230.0
-
-
-#: The game model of these scenes, chosen by leave-one-scene-out cross-validation (RESULTS.md):
-#: the launch speed varies with the angle as in the AIBirds table (trajectory.md), the scenes'
-#: velocity being the speed at table speed 2.763, and each run of hits keeps its 0.5° core.
-GAME_SPEED_REF = 2.763
-GAME_CORE_DEG = 0.5
 
 
 def _default_scenes() -> Path:
@@ -45,7 +46,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="folder with scenes.json and the scene PNGs (default ../shared/btc)")
     parser.add_argument("--edges", default="6,8,10,12", help="zone edge lengths, comma-separated")
     parser.add_argument("--out", type=Path, default=Path("btc-bench"), help="output folder")
-    parser.add_argument("--max-expansions", type=int, default=50000)
+    parser.add_argument("--max-expansions", type=int, default=MAX_EXPANSIONS,
+                        help=f"work bound of the search (default {MAX_EXPANSIONS})")
     parser.add_argument("--modes", default="paper,qualitative,refined",
                         help="comma-separated: paper (qualitative, the paper's hull of low and "
                              "high parabolas and the authors' launch-interval extraction), "
@@ -54,14 +56,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-refine", action="store_true", help="only the qualitative mode")
     parser.add_argument("--no-scan", action="store_true", help="skip the numeric-scan baseline")
     parser.add_argument("--only", default="", help="comma-separated scene names (e.g. BTC-4)")
-    parser.add_argument("--speed-ref", type=float, default=GAME_SPEED_REF,
+    parser.add_argument("--speed-ref", type=float, default=SPEED_REF,
                         help="refined and scan modes: the launch speed follows the AIBirds "
                              "table, the scene's velocity being that of table speed SPEED_REF "
-                             f"(default {GAME_SPEED_REF}; 0 = every angle at the scene's "
-                             "velocity, the paper's model)")
-    parser.add_argument("--core", type=float, default=GAME_CORE_DEG,
+                             f"(default {SPEED_REF}, the planner's; 0 = every angle at the "
+                             "scene's velocity, the paper's model)")
+    parser.add_argument("--core", type=float, default=CORE_DEG,
                         help="refined and scan modes: keep an angle only if the angles this "
-                             f"many degrees either side hit too (default {GAME_CORE_DEG})")
+                             f"many degrees either side hit too (default {CORE_DEG}, the "
+                             "planner's)")
 
 
 def merge(intervals) -> list[tuple[float, float]]:
@@ -109,19 +112,14 @@ def shot_in_truth(found, truth) -> bool:
 
 
 def scan_baseline(rep, scene: dict, step_deg: float = 0.05, *, speed_ref: float | None = None,
-                  core_deg: float | None = None) -> tuple[list, float]:
+                  core_deg: float | None = None) -> tuple[list, float, int]:
     """Every launch angle in [−89°, 89°] at ``step_deg``, flown numerically (the planner's
-    flight model: bird disc, robust core, speed profile — the same rules as the refinement)."""
+    flight model: bird disc, robust core, speed profile — the same rules as the refinement):
+    (intervals, seconds, angles flown)."""
     import numpy as np
 
     from planner.flight import PixelScene
-    from planner.refine import (
-        CORE_DEG,
-        fly_fan_profiled,
-        robust_core,
-        runs_to_intervals,
-        target_mask,
-    )
+    from planner.refine import fly_fan_profiled, robust_core, runs_to_intervals, target_mask
 
     t0 = time.monotonic()
     ps = PixelScene.from_representation(rep)
@@ -133,7 +131,7 @@ def scan_baseline(rep, scene: dict, step_deg: float = 0.05, *, speed_ref: float 
     core = CORE_DEG if core_deg is None else core_deg
     hit = robust_core(hit, int(round(core / step_deg)))
     iv = runs_to_intervals(ang, hit, step_deg, 0.15)
-    return iv, time.monotonic() - t0
+    return iv, time.monotonic() - t0, int(ang.size)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -142,7 +140,8 @@ def run(args: argparse.Namespace) -> int:
 
     cfg_path = args.scenes / "scenes.json"
     if not cfg_path.is_file():
-        print(f"bench btc: no scenes.json in {args.scenes}")
+        print(f"cornershot bench btc: no scenes.json in {args.scenes} (expected the BTC scenes "
+              "folder, e.g. ../shared/btc)", file=sys.stderr)
         return 2
     cfg = json.loads(cfg_path.read_text())
     scenes = cfg["scenes"]
@@ -153,7 +152,7 @@ def run(args: argparse.Namespace) -> int:
     modes = [m for m in args.modes.split(",") if m]
     if args.no_refine:
         modes = ["qualitative"]
-    speed_ref = args.speed_ref if args.speed_ref > 0 else None
+    speed_ref = args.speed_ref if args.speed_ref and args.speed_ref > 0 else None
     game = SearchParams(speed_ref=speed_ref, core_deg=args.core)
     rows = []
     for s in scenes:
@@ -161,13 +160,14 @@ def run(args: argparse.Namespace) -> int:
         truth = s["possible_intervals_deg"]
         model_truth = None
         if not args.no_scan:
-            iv, secs = scan_baseline(rep, s, speed_ref=speed_ref, core_deg=args.core)
+            iv, secs, n_scan = scan_baseline(rep, s, speed_ref=speed_ref, core_deg=args.core)
             model_truth = iv
             p, r, ok = precision_recall(iv, truth)
             rows.append(dict(scene=s["name"], edge=0, mode="scan", precision=p, recall=r,
                              solved=ok, shot_hit=shot_in_truth(iv, truth), seconds=secs,
                              setup_seconds=0.0, refine_seconds=secs,
                              expansions=0, first_solution=None, us_per_expansion=None,
+                             refine_angles=n_scan, stop="-",
                              model_precision=1.0, model_recall=1.0, intervals=iv))
         for e in edges:
             for mode in modes:
@@ -187,13 +187,15 @@ def run(args: argparse.Namespace) -> int:
                     seconds=res.seconds, setup_seconds=res.setup_seconds,
                     refine_seconds=res.refine_seconds, expansions=res.expansions,
                     first_solution=res.first_solution_expansions,
+                    refine_angles=res.refine_angles, stop=res.stop,
                     model_precision=mp, model_recall=mr,
                     us_per_expansion=(1e6 * search_s / res.expansions) if res.expansions
                     else None,
                     intervals=[list(iv) for iv in res.intervals]))
                 print(f"{s['name']:7s} e={e:2d} {mode:11s} P={p:.2f} R={r:.2f} "
                       f"{'solved' if ok else '------'} {res.seconds:.2f}s "
-                      f"exp={res.expansions} first={res.first_solution_expansions}", flush=True)
+                      f"exp={res.expansions} ({res.stop}) first={res.first_solution_expansions} "
+                      f"angles={res.refine_angles}", flush=True)
     summary = summarise(rows, edges, modes, len(scenes), not args.no_scan)
     args.out.mkdir(parents=True, exist_ok=True)
     machine = machine_description()
@@ -232,6 +234,10 @@ def summarise(rows, edges, modes, n_scenes, with_scan) -> list[dict]:
             us_per_expansion=(sum(us) / len(us)) if us else None,
             mean_expansions=sum(r["expansions"] for r in sel) / len(sel),
             mean_first_solution=(sum(firsts) / len(firsts)) if firsts else None,
+            mean_refine_angles=sum(r["refine_angles"] for r in sel) / len(sel),
+            max_refine_angles=max(r["refine_angles"] for r in sel),
+            stops={k: sum(1 for r in sel if r["stop"] == k)
+                   for k in dict.fromkeys(r["stop"] for r in sel)},
             model_precision=_mean([r["model_precision"] for r in sel
                                    if r["model_precision"] is not None and r["intervals"]]),
             model_recall=_mean([r["model_recall"] for r in sel if r["model_recall"] is not None]),
@@ -256,11 +262,17 @@ def machine_description() -> str:
             f"CPython {platform.python_version()}")
 
 
+def _stops(stops: dict[str, int]) -> str:
+    """'9 patience, 1 max_expansions' (the search's stop reasons over the scenes)."""
+    return ", ".join(f"{n} {k}" for k, n in stops.items() if k != "-") or "–"
+
+
 def markdown(rows, summary, machine, max_exp) -> str:
     lines = [f"Machine: {machine}; max {max_exp} expansions per run.", "",
              "| edge | mode | solved | mean P (solved) | mean R | shot in truth | P / R vs model "
-             "| s/scene (max) | setup s | µs/expansion | expansions | 1st solution at |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| s/scene (max) | setup s | µs/expansion | expansions | stopped by "
+             "| 1st solution at | angles flown (max) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for s in summary:
         us = f"{s['us_per_expansion']:.0f}" if s["us_per_expansion"] else "–"
         fs = f"{s['mean_first_solution']:.0f}" if s["mean_first_solution"] else "–"
@@ -271,7 +283,8 @@ def markdown(rows, summary, machine, max_exp) -> str:
             f"{s['mean_precision_solved']:.2f} | {s['mean_recall']:.2f} | "
             f"{s['shots_in_truth']}/{s['scenes']} | {mpr} | "
             f"{s['seconds_per_scene']:.2f} ({s['max_seconds']:.2f}) | {s['setup_seconds']:.3f} | "
-            f"{us} | {s['mean_expansions']:.0f} | {fs} |")
+            f"{us} | {s['mean_expansions']:.0f} | {_stops(s['stops'])} | {fs} | "
+            f"{s['mean_refine_angles']:.0f} ({s['max_refine_angles']}) |")
     lines += ["", "Per scene (P / R, seconds):", "",
               "| scene | " + " | ".join(f"{s['mode']} e={s['edge']}" for s in summary) + " |",
               "|---|" + "---|" * len(summary)]

@@ -1,1 +1,4 @@
-"""Planning: zone representation, ballistics, the qualitative rebound search, shot choice."""
+"""The qualitative rebound planner of *Behind The Corner* and its numeric refinement.
+
+Entry point: :func:`planner.rebound.plan_rebounds`. Reading order: docs/planner.md.
+"""

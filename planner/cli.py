@@ -2,7 +2,8 @@
 
 :func:`register` calls one small ``register_<command>`` function per command, so another
 command (e.g. ``trajectory``) is added by writing its own ``register_…`` function below and one
-line in :func:`register`. Heavy modules are imported inside the handlers (start-up stays fast).
+line in :func:`register`. The defaults are the planner's own (:mod:`planner.defaults`: the
+model ``cornershot bench btc`` measures), so ``plan`` and the bench give the same intervals.
 """
 
 from __future__ import annotations
@@ -10,6 +11,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+
+from game.cells import Cell
+from planner.defaults import CORE_DEG, MAX_EXPANSIONS, SPEED_REF
 
 
 def _point(text: str) -> tuple[float, float]:
@@ -38,32 +42,67 @@ def register_plan(subparsers: argparse._SubParsersAction) -> None:
                    help="launch point, image px (y down)")
     p.add_argument("--target", type=_point, required=True, metavar="X,Y",
                    help="target point, image px (y down)")
-    p.add_argument("--velocity", type=float, required=True, help="launch speed")
-    p.add_argument("--gravity", type=float, default=9.81)
-    p.add_argument("--restitution", type=float, default=0.4)
-    p.add_argument("--friction", type=float, default=0.4)
-    p.add_argument("--edge", type=int, default=8, help="zone edge length in px (default 8)")
-    p.add_argument("--max-expansions", type=int, default=50000)
-    p.add_argument("--target-type", type=int, default=9, help="type id of the target (9 pig)")
+    p.add_argument("--velocity", type=float, required=True,
+                   help="launch speed, px per time unit (with --speed-ref: the speed of that "
+                        "table speed)")
+    p.add_argument("--gravity", type=float, default=9.81,
+                   help="gravity, in the velocity's units (only velocity²/gravity matters; "
+                        "default %(default)s)")
+    p.add_argument("--restitution", type=float, default=0.4,
+                   help="share of the normal speed a bounce keeps (default %(default)s)")
+    p.add_argument("--friction", type=float, default=0.4,
+                   help="share of the tangential speed a bounce keeps, the Coulomb μ of a "
+                        "slide (default %(default)s)")
+    p.add_argument("--edge", type=int, default=8,
+                   help="zone edge length in px (default %(default)s)")
+    p.add_argument("--max-expansions", type=int, default=MAX_EXPANSIONS,
+                   help="work bound: states the search expands at most (default "
+                        "%(default)s)")
+    p.add_argument("--target-type", type=int, default=int(Cell.PIG),
+                   help=f"cell type id of the target ({int(Cell.PIG)} pig, {int(Cell.TNT)} TNT; "
+                        "default %(default)s)")
     p.add_argument("--no-refine", action="store_true",
                    help="qualitative search only (no numeric refinement)")
-    p.add_argument("--speed-ref", type=float, default=None, metavar="V",
-                   help="refinement: launch speed follows the AIBirds table, VELOCITY being that "
-                        "of table speed V (the BTC game model uses 2.763); default: constant")
-    p.add_argument("--core", type=float, default=None, metavar="DEG",
-                   help="refinement: keep angles whose ±DEG neighbours hit too (default 0.2)")
+    p.add_argument("--speed-ref", type=float, default=SPEED_REF, metavar="V",
+                   help="refinement: the launch speed follows the AIBirds table, VELOCITY being "
+                        "that of table speed V; 0 = every angle at VELOCITY, the paper's model "
+                        "(default %(default)s)")
+    p.add_argument("--core", type=float, default=CORE_DEG, metavar="DEG",
+                   help="refinement: keep angles whose ±DEG neighbours hit too (default "
+                        "%(default)s)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--overlay", metavar="OUT.png", help="draw zones, paths and intervals")
     p.set_defaults(func=_plan)
 
 
+def _flag_errors(args: argparse.Namespace) -> list[str]:
+    """What is wrong with the numeric flags, named as the user typed them."""
+    errors = []
+    if not 1 <= args.edge <= 64:
+        errors.append(f"--edge must be 1..64 px, got {args.edge}")
+    if args.max_expansions < 0:
+        errors.append(f"--max-expansions must be >= 0, got {args.max_expansions}")
+    if args.speed_ref is not None and args.speed_ref < 0:
+        errors.append(f"--speed-ref must be a table speed > 0, or 0 for a constant speed, got "
+                      f"{args.speed_ref}")
+    if args.core < 0:
+        errors.append(f"--core must be >= 0 degrees, got {args.core}")
+    return errors
+
+
 def _plan(args: argparse.Namespace) -> int:
+    # Imported here, not at the top: planner.rebound loads numpy and OpenCV (110 ms measured
+    # with -X importtime, against 6 ms for this module), which every other command would pay.
     from planner.rebound import PlanError, SearchParams, plan_rebounds
     from planner.zones import RepresentationError, load_representation
 
+    errors = _flag_errors(args)
+    if errors:
+        print(f"cornershot plan: {errors[0]}", file=sys.stderr)
+        return 2
     try:
         rep = load_representation(args.representation)
-        params = SearchParams(speed_ref=args.speed_ref, core_deg=args.core)
+        params = SearchParams(speed_ref=args.speed_ref or None, core_deg=args.core)
         res = plan_rebounds(rep, args.origin, args.target, args.velocity, args.gravity,
                             args.restitution, args.friction, edge=args.edge,
                             max_expansions=args.max_expansions, target_type=args.target_type,
@@ -71,15 +110,6 @@ def _plan(args: argparse.Namespace) -> int:
     except (RepresentationError, PlanError, ValueError) as exc:
         print(f"cornershot plan: {exc}", file=sys.stderr)
         return 2
-    if args.overlay:
-        from PIL import Image
-
-        from planner.overlay_draw import draw_plan
-
-        img = draw_plan(rep, res, args.origin, args.target, velocity=args.velocity,
-                        gravity=args.gravity, restitution=args.restitution,
-                        friction=args.friction)
-        Image.fromarray(img).save(args.overlay)
     if args.json:
         print(json.dumps(res.to_json()))
     else:
@@ -89,5 +119,20 @@ def _plan(args: argparse.Namespace) -> int:
             pts = " ".join(f"({x:.0f},{y:.0f})" for x, y in s.turn_points)
             print(f"  solution [{s.interval[0]:.2f}, {s.interval[1]:.2f}] after "
                   f"{s.expansions} expansions, turns {pts or '-'}")
-        print(f"expansions: {res.expansions}  seconds: {res.seconds:.3f}")
+        print(f"expansions: {res.expansions} (stopped: {res.stop})  refined angles: "
+              f"{res.refine_angles}  seconds: {res.seconds:.3f}")
+    if args.overlay:
+        from PIL import Image  # drawing only when asked for (see above)
+
+        from planner.overlay_draw import draw_plan
+
+        img = draw_plan(rep, res, args.origin, args.target, velocity=args.velocity,
+                        gravity=args.gravity, restitution=args.restitution,
+                        friction=args.friction, params=params)
+        try:
+            Image.fromarray(img).save(args.overlay)
+        except (OSError, ValueError) as exc:
+            print(f"cornershot plan: cannot write the overlay {args.overlay} ({exc})",
+                  file=sys.stderr)
+            return 2
     return 0

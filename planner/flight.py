@@ -29,13 +29,10 @@ import cv2
 import numpy as np
 
 from game.cells import FLIGHT_FREE, Cell
+from planner.defaults import BIRD_RADIUS_PX
 
 #: rows of ground appended below the image: "everything below the image is ground"
 GROUND_PAD = 24
-
-#: radius (px) of the bird disc in the numeric flight (0 = the point bird of the paper);
-#: chosen by leave-one-scene-out cross-validation on the BTC scenes (benchmarks/RESULTS.md)
-BIRD_RADIUS_PX = 5.0
 
 #: contact model: "scale" (paper: v' = friction·w − restitution·u) or "disc" (Coulomb, spin)
 CONTACT_MODEL = "scale"
@@ -152,6 +149,54 @@ class FanResult:
     slides: np.ndarray | None = None
 
 
+@dataclass(frozen=True)
+class _FanModel:
+    """The constants of one :func:`fly_fan` call (speeds in the velocity's units, px)."""
+
+    gravity: float
+    restitution: float
+    friction: float
+    step_px: float
+    slide_speed: float  # a rebound slower than this (along the normal) slides
+    min_speed: float  # a ray slower than this is spent
+    min_hit_speed: float  # a ray touching the target slower than this does not count
+    max_bounces: int
+    max_contacts: int
+    contact: str
+    record_turns: bool
+
+
+@dataclass(eq=False)
+class _Rays:
+    """The state of every ray of a fan (arrays over rays; ``idx`` the rays still flying).
+    Positions image px (y down), velocities y up; ``spin`` ω·r of the disc (CCW +)."""
+
+    x: np.ndarray
+    y: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
+    idx: np.ndarray
+    hit: np.ndarray
+    hit_speed: np.ndarray
+    contacts: np.ndarray
+    slides: np.ndarray
+    bounces: np.ndarray
+    spin: np.ndarray
+    turns: list[list[tuple[float, float]]]
+
+    @classmethod
+    def launch(cls, origin: tuple[float, float], angles_deg: np.ndarray,
+               velocity: float) -> _Rays:
+        n = angles_deg.size
+        rad = np.deg2rad(angles_deg)
+        return cls(x=np.full(n, float(origin[0])), y=np.full(n, float(origin[1])),
+                   vx=velocity * np.cos(rad), vy=velocity * np.sin(rad), idx=np.arange(n),
+                   hit=np.zeros(n, bool), hit_speed=np.zeros(n),
+                   contacts=np.zeros(n, np.int32), slides=np.zeros(n, np.int32),
+                   bounces=np.zeros(n, np.int32), spin=np.zeros(n),
+                   turns=[[] for _ in range(n)])
+
+
 def fly_fan(
     scene: PixelScene,
     origin: tuple[float, float],
@@ -180,7 +225,9 @@ def fly_fan(
     after ``max_bounces`` rebounds, or when its speed drops below ``min_speed_frac·velocity``;
     a ray entering the target slower than ``min_hit_speed_frac·velocity`` stops without a hit.
     ``contact``: "scale" (below) or "disc" (a rigid disc with Coulomb friction and spin).
-    Above the image is free air (the game lets birds leave the top of the screen).
+    Above the image is free air (the game lets birds leave the top of the screen). Work is
+    bounded by counts: at most ``max_path_px / step_px`` steps and ``max_contacts`` contacts
+    per ray.
 
     The contact model (y-up, n the outward unit normal at the contact pixel, v = u + w with
     u = (v·n)n the normal and w the tangential part): BOUNCE v' = friction·w − restitution·u
@@ -189,130 +236,147 @@ def fly_fan(
     glides down a slope steeper than atan(friction) and comes to rest on a flatter one.
     """
     angles = np.asarray(angles_deg, dtype=np.float64).ravel()
-    n = angles.size
-    rad = np.deg2rad(angles)
-    x = np.full(n, float(origin[0]))
-    y = np.full(n, float(origin[1]))
-    vx = velocity * np.cos(rad)
-    vy = velocity * np.sin(rad)
-    alive = np.ones(n, bool)
-    hit = np.zeros(n, bool)
-    hit_speed = np.zeros(n)
-    contacts = np.zeros(n, np.int32)
-    slides = np.zeros(n, np.int32)
-    spin = np.zeros(n)  # ω·r of the disc (y-up, CCW +), same units as the velocity
-    bounces = np.zeros(n, np.int32)
-    turns: list[list[tuple[float, float]]] = [[] for _ in range(n)]
-    hgt, wid = scene.solid.shape
-    slide_speed = np.sqrt(2.0 * gravity * slide_hop_px)
-    min_speed = min_speed_frac * velocity
-    idx = np.arange(n)
+    rays = _Rays.launch(origin, angles, velocity)
+    model = _FanModel(gravity=gravity, restitution=restitution, friction=friction,
+                      step_px=step_px, slide_speed=float(np.sqrt(2.0 * gravity * slide_hop_px)),
+                      min_speed=min_speed_frac * velocity,
+                      min_hit_speed=min_hit_speed_frac * velocity, max_bounces=max_bounces,
+                      max_contacts=max_contacts, contact=contact, record_turns=record_turns)
     path: list[tuple[float, float]] = []
-    # Worst case arc length: a few screen widths.
-    for _ in range(int(max_path_px / step_px)):
-        if idx.size == 0:
+    for _ in range(int(max_path_px / step_px)):  # worst case arc length: a few screen widths
+        if rays.idx.size == 0:
             break
-        if record_path and idx[0] == 0:
-            path.append((float(x[0]), float(y[0])))
-        xi, yi, vxi, vyi = x[idx], y[idx], vx[idx], vy[idx]
-        speed = np.hypot(vxi, vyi)
-        dt = step_px / np.maximum(speed, 1e-9)
-        nx_ = xi + vxi * dt
-        ny_ = yi - (vyi * dt - 0.5 * gravity * dt * dt)
-        nvy = vyi - gravity * dt
-        px = np.rint(nx_).astype(np.int64)
-        py = np.rint(ny_).astype(np.int64)
-        out = (px < 0) | (px >= wid)
-        above = py < 0
-        pyc = np.clip(py, 0, hgt - 1)
-        pxc = np.clip(px, 0, wid - 1)
-        inside = ~out & ~above
-        is_target = inside & target_mask[pyc, pxc]
-        is_solid = inside & scene.solid[pyc, pxc] & ~is_target
-        free = ~out & ~is_target & ~is_solid
-        # free rays advance
-        x[idx[free]] = nx_[free]
-        y[idx[free]] = ny_[free]
-        vx[idx[free]] = vxi[free]
-        vy[idx[free]] = nvy[free]
-        # too slow a touch does not kill the pig (and the bird stops there)
-        hit[idx[is_target]] = speed[is_target] >= min_hit_speed_frac * velocity
-        hit_speed[idx[is_target]] = speed[is_target]
-        dead = out | is_target
-        if np.any(is_solid):
-            k = np.nonzero(is_solid)[0]
-            nrm = scene.normal[pyc[k], pxc[k]]
-            nxk, nyk = nrm[:, 0].astype(np.float64), nrm[:, 1].astype(np.float64)
-            ux = vxi[k]
-            uy = vyi[k]
-            vn = ux * nxk + uy * nyk
-            # A ray entering a solid pixel while the smoothed normal says it moves away hit a
-            # corner: use the direction from that pixel back to the ray as the normal.
-            away = vn >= 0
-            if away.any():
-                cx, cy = xi[k] - pxc[k], -(yi[k] - pyc[k])
-                cl = np.hypot(cx, cy)
-                cl = np.where(cl > 1e-9, cl, 1.0)
-                nxk = np.where(away, cx / cl, nxk)
-                nyk = np.where(away, cy / cl, nyk)
-                vn = ux * nxk + uy * nyk
-            into = vn < 0
-            tx, ty = ux - vn * nxk, uy - vn * nyk
-            rebound = -restitution * vn
-            bounce = into & (rebound > slide_speed)
-            slide = into & ~bounce
-            if contact == "disc":
-                # Rigid disc with Coulomb friction (Box2D-like): the normal part is reversed
-                # at `restitution` (removed when sliding); a tangential impulse opposes the
-                # slip of the contact point (v·t − ω·r) and is bounded by friction × normal
-                # impulse; for a uniform disc it changes the slip three times as fast as v_t
-                # (I = m r²/2), so at most a third of the slip is removed: the disc rolls.
-                tux, tuy = -nyk, nxk  # tangent: the normal turned 90° CCW
-                vt = ux * tux + uy * tuy
-                slip = vt - spin[idx[k]]
-                e_n = np.where(bounce, restitution, 0.0)
-                jmax = friction * (1.0 + e_n) * np.abs(vn)
-                j = np.sign(slip) * np.minimum(jmax, np.abs(slip) / 3.0)
-                vt2 = vt - j
-                vn2 = -e_n * vn
-                nvx = np.where(into, vt2 * tux + vn2 * nxk, 0.0)
-                nvy2 = np.where(into, vt2 * tuy + vn2 * nyk, 0.0)
-                spin[idx[k[into]]] += 2.0 * j[into]
-            else:
-                nvx = np.where(bounce, friction * tx + rebound * nxk, 0.0)
-                nvy2 = np.where(bounce, friction * ty + rebound * nyk, 0.0)
-                tspeed = np.hypot(tx, ty)
-                keep = np.clip(1.0 - friction * np.abs(vn) / np.maximum(tspeed, 1e-9),
-                               0.0, 1.0)
-                nvx = np.where(slide, tx * keep, nvx)
-                nvy2 = np.where(slide, ty * keep, nvy2)
-            dead[k[~into]] = True  # still not moving into it: a degenerate contact
-            g = idx[k]
-            vx[g] = nvx
-            vy[g] = nvy2
-            # lift the ray half a pixel off the surface so that a slide makes progress
-            lx, ly = x[g] + 0.5 * nxk, y[g] - 0.5 * nyk
-            lpx = np.clip(np.rint(lx).astype(np.int64), 0, wid - 1)
-            lpy = np.clip(np.rint(ly).astype(np.int64), 0, hgt - 1)
-            free_lift = ~scene.solid[lpy, lpx] | (ly < 0)
-            x[g] = np.where(free_lift, lx, x[g])
-            y[g] = np.where(free_lift, ly, y[g])
-            contacts[g] += 1
-            dead[k[contacts[g] > max_contacts]] = True
-            bounces[g[bounce]] += 1
-            slides[g[slide]] += 1
-            if record_turns:
-                for j in g[bounce]:
-                    turns[j].append((float(x[j]), float(y[j])))
-            too_many = bounces[g] > max_bounces
-            dead[k[too_many]] = True
-        slow = np.hypot(vx[idx], vy[idx]) < min_speed
-        dead |= slow
-        alive[idx[dead]] = False
-        idx = idx[~dead]
-    return FanResult(angles_deg=angles, hit=hit, bounces=bounces, turn_points=turns,
+        if record_path and rays.idx[0] == 0:
+            path.append((float(rays.x[0]), float(rays.y[0])))
+        _step(rays, scene, target_mask, model)
+    return FanResult(angles_deg=angles, hit=rays.hit, bounces=rays.bounces,
+                     turn_points=rays.turns,
                      path=np.array(path, np.float64).reshape(-1, 2) if record_path else None,
-                     hit_speed=hit_speed, slides=slides)
+                     hit_speed=rays.hit_speed, slides=rays.slides)
+
+
+def _step(rays: _Rays, scene: PixelScene, target_mask: np.ndarray, m: _FanModel) -> None:
+    """Advance every flying ray by ``step_px`` of arc: free rays move on, rays entering the
+    target stop (a hit if fast enough), rays entering an obstacle bounce or slide."""
+    idx = rays.idx
+    xi, yi, vxi, vyi = rays.x[idx], rays.y[idx], rays.vx[idx], rays.vy[idx]
+    speed = np.hypot(vxi, vyi)
+    dt = m.step_px / np.maximum(speed, 1e-9)
+    nx_ = xi + vxi * dt
+    ny_ = yi - (vyi * dt - 0.5 * m.gravity * dt * dt)
+    nvy = vyi - m.gravity * dt
+    px = np.rint(nx_).astype(np.int64)
+    py = np.rint(ny_).astype(np.int64)
+    hgt, wid = scene.solid.shape
+    out = (px < 0) | (px >= wid)
+    pyc = np.clip(py, 0, hgt - 1)
+    pxc = np.clip(px, 0, wid - 1)
+    inside = ~out & ~(py < 0)
+    is_target = inside & target_mask[pyc, pxc]
+    is_solid = inside & scene.solid[pyc, pxc] & ~is_target
+    free = ~out & ~is_target & ~is_solid
+    rays.x[idx[free]] = nx_[free]
+    rays.y[idx[free]] = ny_[free]
+    rays.vx[idx[free]] = vxi[free]
+    rays.vy[idx[free]] = nvy[free]
+    # too slow a touch does not kill the pig (and the bird stops there)
+    rays.hit[idx[is_target]] = speed[is_target] >= m.min_hit_speed
+    rays.hit_speed[idx[is_target]] = speed[is_target]
+    dead = out | is_target
+    if np.any(is_solid):
+        k = np.nonzero(is_solid)[0]
+        # y up: the ray's offset from the pixel it entered (the corner normal)
+        _collide(rays, scene, k, xi[k] - pxc[k], -(yi[k] - pyc[k]),
+                 scene.normal[pyc[k], pxc[k]], dead, m)
+    dead |= np.hypot(rays.vx[idx], rays.vy[idx]) < m.min_speed
+    rays.idx = idx[~dead]
+
+
+def _collide(rays: _Rays, scene: PixelScene, k: np.ndarray, cx: np.ndarray, cy: np.ndarray,
+             nrm: np.ndarray, dead: np.ndarray, m: _FanModel) -> None:
+    """Rays ``k`` (positions in ``rays.idx``) entered an obstacle whose smoothed normal is
+    ``nrm`` (y up): bounce or slide them, lift them off the surface, count the contact and
+    mark in ``dead`` those that are spent."""
+    g = rays.idx[k]
+    ux, uy = rays.vx[g], rays.vy[g]
+    nxk, nyk = nrm[:, 0].astype(np.float64), nrm[:, 1].astype(np.float64)
+    vn = ux * nxk + uy * nyk
+    # A ray entering a solid pixel while the smoothed normal says it moves away hit a
+    # corner: use the direction from that pixel back to the ray as the normal.
+    away = vn >= 0
+    if away.any():
+        cl = np.hypot(cx, cy)
+        cl = np.where(cl > 1e-9, cl, 1.0)
+        nxk = np.where(away, cx / cl, nxk)
+        nyk = np.where(away, cy / cl, nyk)
+        vn = ux * nxk + uy * nyk
+    into = vn < 0
+    bounce = into & (-m.restitution * vn > m.slide_speed)
+    slide = into & ~bounce
+    if m.contact == "disc":
+        nvx, nvy = _disc_response(rays, g, ux, uy, nxk, nyk, vn, into, bounce, m)
+    else:
+        nvx, nvy = _scale_response(ux, uy, nxk, nyk, vn, bounce, slide, m)
+    dead[k[~into]] = True  # still not moving into it: a degenerate contact
+    rays.vx[g] = nvx
+    rays.vy[g] = nvy
+    _lift(rays, scene, g, nxk, nyk)
+    rays.contacts[g] += 1
+    dead[k[rays.contacts[g] > m.max_contacts]] = True
+    rays.bounces[g[bounce]] += 1
+    rays.slides[g[slide]] += 1
+    if m.record_turns:
+        for j in g[bounce]:
+            rays.turns[j].append((float(rays.x[j]), float(rays.y[j])))
+    dead[k[rays.bounces[g] > m.max_bounces]] = True
+
+
+def _scale_response(ux: np.ndarray, uy: np.ndarray, nxk: np.ndarray, nyk: np.ndarray,
+                    vn: np.ndarray, bounce: np.ndarray, slide: np.ndarray, m: _FanModel
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """The paper's contact: v' = friction·w − restitution·u (bounce), or the tangential part
+    less friction·|u| (slide); the new velocity (y up)."""
+    tx, ty = ux - vn * nxk, uy - vn * nyk
+    rebound = -m.restitution * vn
+    nvx = np.where(bounce, m.friction * tx + rebound * nxk, 0.0)
+    nvy = np.where(bounce, m.friction * ty + rebound * nyk, 0.0)
+    tspeed = np.hypot(tx, ty)
+    keep = np.clip(1.0 - m.friction * np.abs(vn) / np.maximum(tspeed, 1e-9), 0.0, 1.0)
+    return np.where(slide, tx * keep, nvx), np.where(slide, ty * keep, nvy)
+
+
+def _disc_response(rays: _Rays, g: np.ndarray, ux: np.ndarray, uy: np.ndarray,
+                   nxk: np.ndarray, nyk: np.ndarray, vn: np.ndarray, into: np.ndarray,
+                   bounce: np.ndarray, m: _FanModel) -> tuple[np.ndarray, np.ndarray]:
+    """Rigid disc with Coulomb friction (Box2D-like): the normal part is reversed at
+    ``restitution`` (removed when sliding); a tangential impulse opposes the slip of the
+    contact point (v·t − ω·r) and is bounded by friction × normal impulse; for a uniform disc
+    it changes the slip three times as fast as v_t (I = m r²/2), so at most a third of the
+    slip is removed: the disc rolls. Updates ``rays.spin``; returns the new velocity (y up)."""
+    tux, tuy = -nyk, nxk  # tangent: the normal turned 90° CCW
+    vt = ux * tux + uy * tuy
+    slip = vt - rays.spin[g]
+    e_n = np.where(bounce, m.restitution, 0.0)
+    jmax = m.friction * (1.0 + e_n) * np.abs(vn)
+    j = np.sign(slip) * np.minimum(jmax, np.abs(slip) / 3.0)
+    vt2 = vt - j
+    vn2 = -e_n * vn
+    rays.spin[g[into]] += 2.0 * j[into]
+    return (np.where(into, vt2 * tux + vn2 * nxk, 0.0),
+            np.where(into, vt2 * tuy + vn2 * nyk, 0.0))
+
+
+def _lift(rays: _Rays, scene: PixelScene, g: np.ndarray, nxk: np.ndarray,
+          nyk: np.ndarray) -> None:
+    """Lift rays ``g`` half a pixel off the surface (along the normal, where that pixel is
+    free) so that a slide makes progress."""
+    hgt, wid = scene.solid.shape
+    lx, ly = rays.x[g] + 0.5 * nxk, rays.y[g] - 0.5 * nyk
+    lpx = np.clip(np.rint(lx).astype(np.int64), 0, wid - 1)
+    lpy = np.clip(np.rint(ly).astype(np.int64), 0, hgt - 1)
+    free_lift = ~scene.solid[lpy, lpx] | (ly < 0)
+    rays.x[g] = np.where(free_lift, lx, rays.x[g])
+    rays.y[g] = np.where(free_lift, ly, rays.y[g])
 
 
 def step_path(scene: PixelScene, origin: tuple[float, float], angle_deg: float, velocity: float,
@@ -321,5 +385,5 @@ def step_path(scene: PixelScene, origin: tuple[float, float], angle_deg: float, 
     """(N, 2) int32 image px (y down) of the numeric flight of one launch angle."""
     res = fly_fan(scene, origin, np.array([angle_deg]), velocity, gravity, restitution,
                   friction, target_mask, record_path=True)
-    pts = np.rint(res.path[:max_points]).astype(np.int32)
-    return pts
+    path = res.path if res.path is not None else np.zeros((0, 2))
+    return np.rint(path[:max_points]).astype(np.int32)

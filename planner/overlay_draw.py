@@ -13,12 +13,19 @@ import math
 import cv2
 import numpy as np
 
-#: display colour (RGB) per object type id
-PALETTE = {
-    0: (250, 250, 250), 1: (110, 80, 50), 2: (150, 150, 150), 3: (160, 110, 60),
-    4: (220, 30, 30), 5: (240, 210, 40), 6: (80, 140, 240), 7: (30, 30, 30), 8: (240, 240, 240),
-    9: (60, 190, 60), 10: (150, 210, 250), 11: (205, 150, 70), 12: (110, 110, 120),
-    18: (230, 60, 20),
+from game.cells import Cell
+from planner.flight import PixelScene, step_path
+from planner.params import SearchParams
+from planner.rebound import PlanResult
+from planner.refine import speed_factors, target_mask
+
+#: display colour (RGB) per cell type
+PALETTE: dict[Cell, tuple[int, int, int]] = {
+    Cell.BACKGROUND: (250, 250, 250), Cell.GROUND: (110, 80, 50), Cell.HILL: (150, 150, 150),
+    Cell.SLING: (160, 110, 60), Cell.RED: (220, 30, 30), Cell.YELLOW: (240, 210, 40),
+    Cell.BLUE: (80, 140, 240), Cell.BLACK: (30, 30, 30), Cell.WHITE: (240, 240, 240),
+    Cell.PIG: (60, 190, 60), Cell.ICE: (150, 210, 250), Cell.WOOD: (205, 150, 70),
+    Cell.STONE: (110, 110, 120), Cell.TNT: (230, 60, 20),
 }
 
 
@@ -33,7 +40,7 @@ def scene_image(representation: np.ndarray) -> np.ndarray:
 
 def draw_plan(
     representation: np.ndarray,
-    result,
+    result: PlanResult,
     origin: tuple[float, float],
     target: tuple[float, float],
     *,
@@ -42,10 +49,13 @@ def draw_plan(
     restitution: float = 0.4,
     friction: float = 0.4,
     truth: list[tuple[float, float]] | None = None,
+    params: SearchParams | None = None,
+    target_type: int = Cell.PIG,
 ) -> np.ndarray:
     """The scene with visited zones (grey dots), one numerically flown path per returned
-    interval (its mid angle, red; needs ``velocity``), the solutions' turn points (blue),
-    the launch intervals as a wedge at the origin (orange; ``truth`` intervals green)."""
+    interval (its mid angle, red; needs ``velocity``; flown with the refinement's model of
+    ``params`` — bird disc, speed profile), the solutions' turn points (blue), the launch
+    intervals as a wedge at the origin (orange; ``truth`` intervals green)."""
     img = scene_image(representation).copy()
     vis = np.asarray(result.visited)
     if vis.size:
@@ -55,21 +65,21 @@ def draw_plan(
         img[v[:, 1], v[:, 0]] = (40, 40, 40)
     ox, oy = origin
     if velocity is not None and result.intervals:
-        from planner.flight import PixelScene
-        from planner.refine import target_mask
-
-        scene = PixelScene.from_representation(representation)
-        mask = target_mask(scene, target, 9)
+        params = params or SearchParams()
+        scene = PixelScene.from_representation(representation, bird_radius=params.bird_radius)
+        mask = target_mask(scene, target, target_type)
         for lo, hi in result.intervals:
-            pts = trajectory_points(scene, origin, 0.5 * (lo + hi), velocity, gravity,
-                                    restitution, friction, mask)
+            mid = 0.5 * (lo + hi)
+            v = velocity * float(speed_factors(np.array([mid]), params.speed_ref)[0])
+            pts = step_path(scene, origin, mid, v, gravity, restitution, friction, mask)
             cv2.polylines(img, [pts.reshape(-1, 1, 2)], False, (220, 40, 40), 1, cv2.LINE_AA)
     for s in result.solutions:
         for x, y in s.turn_points:
             cv2.circle(img, (int(x), int(y)), 3, (40, 80, 230), -1)
     cv2.circle(img, (int(target[0]), int(target[1])), 9, (200, 0, 200), 1)
 
-    def wedge(intervals, colour, radius):
+    def wedge(intervals: tuple[tuple[float, float], ...] | list[tuple[float, float]],
+              colour: tuple[int, int, int], radius: float) -> None:
         for lo, hi in intervals:
             a = np.radians(np.linspace(lo, hi, max(2, int(hi - lo) + 2)))
             pts = [(ox, oy)] + [(ox + radius * math.cos(t), oy - radius * math.sin(t)) for t in a]
@@ -79,12 +89,3 @@ def draw_plan(
     if truth:
         wedge(truth, (40, 180, 40), 40)
     return img
-
-
-def trajectory_points(scene, origin, angle_deg, velocity, gravity, restitution, friction, mask,
-                      max_points: int = 4000) -> np.ndarray:
-    """(N, 2) int32 image px of one numerically flown path (same model as the refinement)."""
-    from planner.flight import step_path
-
-    return step_path(scene, origin, angle_deg, velocity, gravity, restitution, friction, mask,
-                     max_points=max_points)

@@ -1,30 +1,34 @@
 """Numeric refinement of qualitative launch intervals (the stage after the search).
 
-The qualitative search (:mod:`planner.rebound`) over-approximates: its intervals say where
+The qualitative search (:mod:`planner.search`) over-approximates: its intervals say where
 rebound paths exist, not exactly which angles work. Here a dense fan of launch angles (a lattice
 of ``step_deg``, anchored at 0° so the samples never depend on the scene's position) is flown
 numerically (:func:`planner.flight.fly_fan`, the same bounce model on the pixel grid) over every
 qualitative interval widened by ``margin_deg``; the angles that really reach the target are kept,
 and a neighbourhood whose hits touch its border is widened until they stop (so an interval the
-search cut too short is recovered). Angles: degrees CCW from +x, y up; positions image px.
+search cut too short is recovered). The work is counted: at most ``max_angles`` launch angles
+are flown (nearest to the candidates' centres first), so the result never depends on the
+machine's load; a ``deadline`` is only a safety net. Angles: degrees CCW from +x, y up;
+positions image px.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
+from game.launch.aibirds2014 import actual_to_launch, launch_speed
+from planner.defaults import CORE_DEG, MAX_ANGLES, SPEED_REF
 from planner.flight import PixelScene, dilate_disc, fly_fan
 
 #: how far around a qualitative interval the fan is flown, and how far it grows per round (deg)
 MARGIN_DEG = 2.0
 
-#: robust core: a launch angle counts only if the angles this far (deg) on both sides hit too
-#: (chosen by leave-one-scene-out cross-validation on the BTC scenes, benchmarks/RESULTS.md)
-CORE_DEG = 0.2
 
 
 def robust_core(hit: np.ndarray, k: int) -> np.ndarray:
@@ -114,16 +118,14 @@ def speed_factors(angles_deg: np.ndarray, speed_ref: float | None) -> np.ndarray
     angles = np.asarray(angles_deg, dtype=np.float64)
     if speed_ref is None:
         return np.ones_like(angles)
-    from game.launch.aibirds2014 import actual_to_launch, launch_speed
-
     flat = [launch_speed(actual_to_launch(np.deg2rad(a)), 1.0) / speed_ref
             for a in angles.ravel().tolist()]
     return np.asarray(flat, dtype=np.float64).reshape(angles.shape)
 
 
-def fly_fan_profiled(scene: PixelScene, origin, angles_deg: np.ndarray, velocity: float,
-                     gravity: float, restitution: float, friction: float,
-                     mask: np.ndarray, *, speed_ref: float | None = None) -> np.ndarray:
+def fly_fan_profiled(scene: PixelScene, origin: tuple[float, float], angles_deg: np.ndarray,
+                     velocity: float, gravity: float, restitution: float, friction: float,
+                     mask: np.ndarray, *, speed_ref: float | None) -> np.ndarray:
     """Hit flags (bool, one per angle) of :func:`planner.flight.fly_fan`, each angle flown at
     ``velocity · speed_factors(angle, speed_ref)`` — one fan per speed band, since the table
     speed is piecewise constant."""
@@ -137,6 +139,18 @@ def fly_fan_profiled(scene: PixelScene, origin, angles_deg: np.ndarray, velocity
     return hit
 
 
+@dataclass(frozen=True)
+class Refinement:
+    """What :func:`refine_intervals` found: the hitting launch intervals (deg, sorted, runs at
+    most ``gap_deg`` apart joined), the number of launch angles flown, whether ``max_angles``
+    left some unflown (``capped``) and whether the ``deadline`` stopped it."""
+
+    intervals: tuple[tuple[float, float], ...]
+    angles: int
+    capped: bool = False
+    deadline_hit: bool = False
+
+
 def refine_intervals(
     representation: np.ndarray,
     origin: tuple[float, float],
@@ -146,83 +160,97 @@ def refine_intervals(
     restitution: float,
     friction: float,
     target_type: int,
-    candidates: list[tuple[float, float]],
+    candidates: Sequence[tuple[float, float]],
     *,
     step_deg: float = 0.05,
     margin_deg: float = MARGIN_DEG,
     gap_deg: float = 0.15,
     max_grow: int = 6,
+    max_angles: int = MAX_ANGLES,
     deadline: float | None = None,
     scene: PixelScene | None = None,
     core_deg: float = CORE_DEG,
-    speed_ref: float | None = None,
-) -> list[tuple[float, float]]:
+    speed_ref: float | None = SPEED_REF,
+) -> Refinement:
     """Launch intervals inside (widened) ``candidates`` whose numeric flight hits the target.
 
+    The lattice of ``step_deg`` around each candidate (± ``margin_deg``) is flown, then grown
+    by ``margin_deg`` where a hit touches what was flown, up to ``max_grow`` times; at most
+    ``max_angles`` angles in all (the nearest to a candidate, then to its centre, first).
     Only the robust core of each run of hits is kept: an angle whose neighbours ``core_deg``
     away on both sides (on the lattice) hit as well; ``core_deg=0`` keeps every hit.
     ``speed_ref``: the launch speed depends on the angle (see :func:`speed_factors`)."""
+    if not max_angles >= 1:
+        raise ValueError(f"max_angles must be >= 1, got {max_angles}")
     scene = scene or PixelScene.from_representation(representation)
     mask = target_mask(scene, target, target_type)
     inv = 1.0 / step_deg
+    lat = (math.ceil(-89.0 * inv), math.floor(89.0 * inv))
     todo: set[int] = set()
     for lo, hi in candidates:
-        a = max(math.floor((lo - margin_deg) * inv), math.ceil(-89.0 * inv))
-        b = min(math.ceil((hi + margin_deg) * inv), math.floor(89.0 * inv))
+        a = max(math.floor((lo - margin_deg) * inv), lat[0])
+        b = min(math.ceil((hi + margin_deg) * inv), lat[1])
         todo.update(range(a, b + 1))
     done: dict[int, bool] = {}
+    capped = deadline_hit = False
     for _ in range(max_grow + 1):
-        ks = np.array(sorted(k for k in todo if k not in done), np.int64)
-        if ks.size == 0:
+        ks = sorted(k for k in todo if k not in done)
+        if len(ks) > max_angles - len(done):
+            capped = True
+            ks = _nearest_first(ks, candidates, step_deg, max_angles - len(done))
+        if not ks:
             break
-        hit = fly_fan_profiled(scene, origin, ks * step_deg, velocity, gravity, restitution,
-                               friction, mask, speed_ref=speed_ref)
-        done.update(zip(ks.tolist(), hit.tolist()))
-        todo = set()
-        # grow where a hit sits at the border of what has been flown
-        grow = int(round(margin_deg * inv))
-        lo_k, hi_k = math.ceil(-89.0 * inv), math.floor(89.0 * inv)
-        for k, h in done.items():
-            if not h:
-                continue
-            for nb in (k - 1, k + 1):
-                if nb not in done and lo_k <= nb <= hi_k:
-                    rng = range(nb, nb + grow) if nb > k else range(nb - grow + 1, nb + 1)
-                    todo.update(j for j in rng if lo_k <= j <= hi_k)
+        hit = fly_fan_profiled(scene, origin, np.array(ks, np.int64) * step_deg, velocity,
+                               gravity, restitution, friction, mask, speed_ref=speed_ref)
+        done.update(zip(ks, hit.tolist()))
+        todo = _grown(done, int(round(margin_deg * inv)), lat)
         if deadline is not None and time.monotonic() > deadline:
+            deadline_hit = True
             break
-    ks = np.array(sorted(done), np.int64)
-    hits = np.array([done[k] for k in ks.tolist()], bool)
-    kc = int(round(core_deg * inv))
-    if kc > 0:
-        # neighbours must be consecutive lattice points that were flown
-        contiguous = np.zeros(ks.size, bool)
-        contiguous[1:] = np.diff(ks) == 1
-        runs = np.cumsum(~contiguous)  # id of each contiguous flown block
-        core = np.zeros_like(hits)
-        for rid in np.unique(runs):
-            sel = runs == rid
-            core[sel] = robust_core(hits[sel], kc)
-        hits = core
-    return runs_to_intervals(ks * step_deg, hits, step_deg, gap_deg)
+    ks_arr = np.array(sorted(done), np.int64)
+    hits = np.array([done[k] for k in ks_arr.tolist()], bool)
+    hits = _core_of_flown(ks_arr, hits, int(round(core_deg * inv)))
+    return Refinement(tuple(runs_to_intervals(ks_arr * step_deg, hits, step_deg, gap_deg)),
+                      len(done), capped, deadline_hit)
 
 
-def refine_solutions(representation, origin, target, velocity, gravity, restitution, friction,
-                     target_type, solutions, *, deadline=None, **kw):
-    """Refine every solution's interval; returns (merged refined intervals, solutions with
-    their ``refined`` sub-intervals filled in)."""
-    from dataclasses import replace
+def _grown(done: dict[int, bool], grow: int, lat: tuple[int, int]) -> set[int]:
+    """Lattice indices to fly next: ``grow`` beyond every hit that borders an unflown index."""
+    todo: set[int] = set()
+    for k, h in done.items():
+        if not h:
+            continue
+        for nb in (k - 1, k + 1):
+            if nb not in done and lat[0] <= nb <= lat[1]:
+                rng = range(nb, nb + grow) if nb > k else range(nb - grow + 1, nb + 1)
+                todo.update(j for j in rng if lat[0] <= j <= lat[1])
+    return todo
 
-    from planner.rebound import merge_intervals
 
-    margin = kw.get("margin_deg", MARGIN_DEG)
-    cands = list(merge_intervals([s.interval for s in solutions], gap=2 * margin))
-    refined = refine_intervals(representation, origin, target, velocity, gravity, restitution,
-                               friction, target_type, cands, deadline=deadline, **kw)
-    merged = merge_intervals(refined)
-    out = []
-    for s in solutions:
-        lo, hi = s.interval
-        near = tuple(iv for iv in merged if iv[1] >= lo - margin and iv[0] <= hi + margin)
-        out.append(replace(s, refined=near))
-    return merged, out
+def _nearest_first(ks: list[int], candidates: Sequence[tuple[float, float]], step_deg: float,
+                   room: int) -> list[int]:
+    """The ``room`` lattice indices of ``ks`` nearest to a candidate interval (then to that
+    candidate's centre, then the lower angle), sorted: a deterministic cut of the work."""
+    def rank(k: int) -> tuple[float, float, int]:
+        a = k * step_deg
+        best = (math.inf, math.inf)
+        for lo, hi in candidates:
+            best = min(best, (max(lo - a, a - hi, 0.0), abs(a - 0.5 * (lo + hi))))
+        return (*best, k)
+
+    return sorted(sorted(ks, key=rank)[:max(room, 0)])
+
+
+def _core_of_flown(ks: np.ndarray, hits: np.ndarray, kc: int) -> np.ndarray:
+    """The robust core (``kc`` lattice neighbours each side) of every contiguous block of
+    flown indices ``ks`` (sorted); neighbours must be flown lattice points."""
+    if kc <= 0:
+        return hits
+    contiguous = np.zeros(ks.size, bool)
+    contiguous[1:] = np.diff(ks) == 1
+    runs = np.cumsum(~contiguous)  # id of each contiguous flown block
+    core = np.zeros_like(hits)
+    for rid in np.unique(runs):
+        sel = runs == rid
+        core[sel] = robust_core(hits[sel], kc)
+    return core

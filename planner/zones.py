@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from PIL import Image
 
 from game.cells import FLIGHT_FREE, Cell
 
@@ -46,16 +47,17 @@ def check_representation(representation: np.ndarray) -> np.ndarray:
 
 def load_representation(path: str | Path) -> np.ndarray:
     """Read a representation PNG into an (H, W, 3) uint8 array (channel 0 = type id)."""
-    from PIL import Image
-
     p = Path(path)
     if not p.is_file():
         raise RepresentationError(f"no representation image at {p}")
-    with Image.open(p) as img:
-        if img.mode not in ("RGB", "RGBA"):
-            raise RepresentationError(
-                f"expected an RGB representation PNG, got mode {img.mode} ({p})")
-        arr = np.array(img.convert("RGB"))
+    try:
+        with Image.open(p) as img:
+            if img.mode not in ("RGB", "RGBA"):
+                raise RepresentationError(
+                    f"expected an RGB representation PNG, got mode {img.mode} ({p})")
+            arr = np.array(img.convert("RGB"))
+    except (OSError, SyntaxError) as exc:  # PIL: not an image, truncated, unreadable
+        raise RepresentationError(f"cannot read the representation image {p} ({exc})") from exc
     return check_representation(arr)
 
 
@@ -146,7 +148,8 @@ class ZoneGrid:
     @property
     def shape(self) -> tuple[int, int]:
         """(rows, cols) of the zone grid."""
-        return self.solid.shape  # type: ignore[return-value]
+        rows, cols = self.solid.shape
+        return int(rows), int(cols)
 
     def zone_of(self, x: float, y: float) -> tuple[int, int]:
         """(row, col) of the zone holding image pixel (x, y) (y down).
@@ -173,7 +176,7 @@ class ZoneGrid:
         h, w = self.representation.shape[:2]
         full = np.zeros((rows * e, cols * e), bool)
         full[-self.y0:-self.y0 + h, -self.x0:-self.x0 + w] = self.representation[..., 0] == type_id
-        return full.reshape(rows, e, cols, e).any(axis=(1, 3))
+        return np.asarray(full.reshape(rows, e, cols, e).any(axis=(1, 3)))
 
     def inside_columns(self) -> np.ndarray:
         """(C,) bool: the zone column overlaps the image (a bird leaving left/right is lost)."""

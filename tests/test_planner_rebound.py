@@ -7,6 +7,7 @@ import dataclasses
 import json
 import math
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -99,8 +100,11 @@ def test_plan_result_contract(wall_plan):
     assert s.expansions == res.first_solution_expansions
     assert s.turn_points and all(0 <= x < rep.shape[1] for x, _ in s.turn_points)
     js = res.to_json()
-    assert set(js) == {"intervals", "solutions", "expansions", "seconds"}
-    assert set(js["solutions"][0]) == {"interval", "turn_points", "expansions"}
+    assert set(js) == {"intervals", "solutions", "expansions", "stop", "refine_angles",
+                       "deadline_hit", "seconds"}
+    assert set(js["solutions"][0]) == {"interval", "turn_points", "motions", "expansions"}
+    assert js["stop"] == res.stop == "max_expansions" and not js["deadline_hit"]
+    assert 0 < res.refine_angles == js["refine_angles"] < SearchParams().max_refine_angles
     with pytest.raises(dataclasses.FrozenInstanceError):
         res.expansions = 3  # frozen
 
@@ -119,6 +123,70 @@ def test_deadline_stops_the_search(wall_plan):
     res = plan_rebounds(rep, ORIGIN, pig, V, G, max_expansions=50000, deadline=0.0,
                         refine=False)
     assert res.expansions == 0 and res.intervals == ()
+    assert res.stop == "deadline" and res.deadline_hit
+
+
+def _key(res: PlanResult):
+    return (res.intervals, res.qualitative_intervals, res.expansions, res.stop,
+            res.refine_angles, res.first_solution_expansions,
+            [(s.interval, s.turn_points, s.expansions, s.motions, s.refined)
+             for s in res.solutions], res.visited.tolist())
+
+
+def test_result_is_the_same_with_a_generous_deadline_and_none(wall_plan):
+    """Work is bounded by counts: a deadline that is not reached changes nothing (issue 10:
+    the result must not depend on the machine's load)."""
+    rep, pig, res = wall_plan
+    late = plan_rebounds(rep, ORIGIN, pig, V, G, edge=8, max_expansions=8000,
+                         deadline=time.monotonic() + 3600.0)
+    assert _key(late) == _key(res)
+    assert not late.deadline_hit and not res.deadline_hit
+
+
+def test_search_stops_by_patience_not_by_the_clock(wall_plan):
+    """With room to spare the search ends by its counted patience; the same twice."""
+    rep, pig, _ = wall_plan
+    params = SearchParams(patience=1500)
+    a = plan_rebounds(rep, ORIGIN, pig, V, G, max_expansions=50000, refine=False,
+                      params=params)
+    b = plan_rebounds(rep, ORIGIN, pig, V, G, max_expansions=50000, refine=False,
+                      params=params, deadline=time.monotonic() + 3600.0)
+    assert a.stop == "patience" and a.expansions < 50000
+    assert _key(a) == _key(b)
+    last_new = max(s.expansions for s in a.solutions)
+    assert a.expansions - last_new <= 1500 + params.batch_quota + 1
+
+
+@pytest.mark.parametrize("bound", [1, 97, 500, 2500])
+def test_expansion_bound_is_respected(wall_plan, bound):
+    """``max_expansions`` is a hard count, and a bounded search is the prefix of a longer one:
+    everything found before its last batch is what the longer search found by then."""
+    rep, pig, _ = wall_plan
+    full = plan_rebounds(rep, ORIGIN, pig, V, G, max_expansions=4000, refine=False)
+    cut = plan_rebounds(rep, ORIGIN, pig, V, G, max_expansions=bound, refine=False)
+    assert cut.expansions == bound and cut.stop == "max_expansions"
+    assert len(cut.visited) == bound
+    n = max(bound - SearchParams().batch_quota, 0)  # the batches before the last one
+    assert cut.visited.tolist()[:n] == full.visited.tolist()[:n]
+    early = [(s.interval, s.turn_points, s.expansions) for s in cut.solutions
+             if s.expansions < bound]
+    assert early == [(s.interval, s.turn_points, s.expansions) for s in full.solutions
+                     if s.expansions < bound]
+
+
+def test_refinement_angle_bound_is_respected(wall_plan):
+    """The refinement flies at most ``max_refine_angles`` launch angles, the same ones every
+    time (nearest to the candidates first); the default bound is not reached here."""
+    rep, pig, res = wall_plan
+    params = SearchParams(max_refine_angles=300)
+    a = plan_rebounds(rep, ORIGIN, pig, V, G, edge=8, max_expansions=8000, params=params)
+    b = plan_rebounds(rep, ORIGIN, pig, V, G, edge=8, max_expansions=8000, params=params)
+    assert a.refine_angles == 300 < res.refine_angles
+    assert _key(a) == _key(b)
+    assert a.intervals and length(a.intervals) < length(res.intervals)
+    # what the capped refinement keeps was confirmed by the full one
+    for lo, hi in a.intervals:
+        assert any(x - 1e-6 <= lo and hi <= y + 1e-6 for x, y in res.intervals)
 
 
 def shift(rep: np.ndarray, dx: int, dy: int) -> np.ndarray:
@@ -197,6 +265,66 @@ def test_cli_plan_json_and_overlay(tmp_path, capsys):
     assert rc == 2 and "no representation image" in capsys.readouterr().err
 
 
+def test_cli_plan_defaults_are_the_api_defaults(tmp_path, capsys):
+    """One default (issue 16): ``cornershot plan`` gives plan_rebounds' own intervals."""
+    from PIL import Image
+
+    from agent.cli import main
+
+    polys, pig = SCENES["wall"]
+    rep, _ = build_scene(polys, pig)
+    path = tmp_path / "wall.png"
+    Image.fromarray(rep).save(path)
+    rc = main(["plan", str(path), "--origin", f"{ORIGIN[0]},{ORIGIN[1]}", "--target",
+               f"{pig[0]},{pig[1]}", "--velocity", str(V), "--gravity", str(G), "--json"])
+    assert rc == 0
+    js = json.loads(capsys.readouterr().out)
+    api = plan_rebounds(load_representation(path), ORIGIN, pig, V, G)
+    assert js["intervals"] == [[round(lo, 3), round(hi, 3)] for lo, hi in api.intervals]
+    assert js["expansions"] == api.expansions and js["refine_angles"] == api.refine_angles
+    # the constant-speed model of the paper is one flag away, and gives other intervals
+    rc = main(["plan", str(path), "--origin", f"{ORIGIN[0]},{ORIGIN[1]}", "--target",
+               f"{pig[0]},{pig[1]}", "--velocity", str(V), "--gravity", str(G), "--json",
+               "--speed-ref", "0"])
+    const = plan_rebounds(load_representation(path), ORIGIN, pig, V, G,
+                          params=SearchParams(speed_ref=None))
+    assert json.loads(capsys.readouterr().out)["intervals"] == \
+        [[round(lo, 3), round(hi, 3)] for lo, hi in const.intervals]
+
+
+@pytest.mark.parametrize("extra,needle", [
+    (["--core", "-1"], "--core"),
+    (["--speed-ref", "-2"], "--speed-ref"),
+    (["--edge", "0"], "--edge"),
+    (["--overlay", "/nonexistent-dir/x.png"], "cannot write the overlay"),
+])
+def test_cli_plan_bad_flags_give_one_line(tmp_path, capsys, extra, needle):
+    from PIL import Image
+
+    from agent.cli import main
+
+    polys, pig = SCENES["wall"]
+    rep, _ = build_scene(polys, pig)
+    path = tmp_path / "wall.png"
+    Image.fromarray(rep).save(path)
+    rc = main(["plan", str(path), "--origin", f"{ORIGIN[0]},{ORIGIN[1]}", "--target",
+               f"{pig[0]},{pig[1]}", "--velocity", str(V), "--max-expansions", "500", *extra])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert err.startswith("cornershot plan: ") and needle in err and err.count("\n") == 1
+    assert "Traceback" not in err
+
+
+def test_cli_plan_garbage_png_gives_one_line(tmp_path, capsys):
+    from agent.cli import main
+
+    path = tmp_path / "broken.png"
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + b"garbage" * 10)
+    rc = main(["plan", str(path), "--origin", "1,1", "--target", "2,2", "--velocity", "70"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.startswith("cornershot plan: cannot read") and err.count("\n") == 1
+
+
 # ------------------------------------------------------------------ BTC regression
 def btc_scene(shared_dir: Path, name: str):
     btc = shared_dir / "btc"
@@ -257,3 +385,33 @@ def test_btc6_needs_and_finds_a_slide(shared_dir):
     # the slide starts on the slab's right face (x 590..690, descending to the right)
     x, y = slides[0].turn_points[0]
     assert 590 < x < 690 and 290 < y < 385
+
+
+def test_bench_btc_defaults_are_the_planner_defaults():
+    """One default (issue 16): ``bench btc`` measures what ``plan_rebounds`` does by default."""
+    import argparse
+
+    from benchmarks import btc
+    from planner.defaults import MAX_EXPANSIONS
+
+    parser = argparse.ArgumentParser()
+    btc.add_arguments(parser)
+    args = parser.parse_args([])
+    p = SearchParams()
+    assert (args.speed_ref, args.core, args.max_expansions) == \
+        (p.speed_ref, p.core_deg, MAX_EXPANSIONS)
+
+
+def test_btc4_command_line_equals_the_api(shared_dir, capsys):
+    """The README's ``cornershot plan`` example on BTC-4 returns the bench's refined interval."""
+    from agent.cli import main
+
+    rep, s = btc_scene(shared_dir, "BTC-4")
+    rc = main(["plan", str(shared_dir / "btc" / s["image"]), "--origin", "131,336",
+               "--target", "238,352", "--velocity", "70", "--json"])
+    assert rc == 0
+    js = json.loads(capsys.readouterr().out)
+    api = plan_rebounds(rep, s["origin"], s["target"], s["velocity"], s["gravity"],
+                        s["restitution"], s["friction"])
+    assert js["intervals"] == [[round(lo, 3), round(hi, 3)] for lo, hi in api.intervals]
+    assert js["stop"] == "patience" and not js["deadline_hit"]

@@ -12,9 +12,10 @@ import numpy as np
 import pytest
 
 from game.cells import Cell
+from planner.defaults import CORE_DEG, SPEED_REF
 from planner.flight import BIRD_RADIUS_PX, PixelScene, dilate_disc, fly_fan
 from planner.rebound import SearchParams, plan_rebounds
-from planner.refine import CORE_DEG, refine_intervals, robust_core, target_mask
+from planner.refine import refine_intervals, robust_core, target_mask
 from planner.zones import load_representation
 
 GROUND, HILL, PIG = Cell.GROUND, Cell.HILL, Cell.PIG
@@ -105,9 +106,9 @@ def test_refined_intervals_are_the_core_of_the_hits():
     rep[(xx - 150) ** 2 + (yy - 105) ** 2 <= 36, 0] = PIG
     kw = dict(candidates=[(-30.0, 20.0)], margin_deg=1.0)
     raw = refine_intervals(rep, (20.0, 60.0), (150, 105), V, 9.81, 0.4, 0.4, PIG,
-                           core_deg=0.0, **kw)
+                           core_deg=0.0, **kw).intervals
     core = refine_intervals(rep, (20.0, 60.0), (150, 105), V, 9.81, 0.4, 0.4, PIG,
-                            core_deg=0.2, **kw)
+                            core_deg=0.2, **kw).intervals
     assert raw and core
     big_raw = max(raw, key=lambda iv: iv[1] - iv[0])
     big = max(core, key=lambda iv: iv[1] - iv[0])
@@ -117,9 +118,13 @@ def test_refined_intervals_are_the_core_of_the_hits():
         assert any(a <= lo and hi <= b for a, b in raw)
 
 
-def test_defaults_are_the_cross_validated_model():
+def test_defaults_are_the_benchmarked_model():
+    """One default (issue 16): the bench's game model is the planner's, everywhere."""
     assert BIRD_RADIUS_PX == 5.0
-    assert CORE_DEG == 0.2
+    assert CORE_DEG == 0.5
+    p = SearchParams()
+    assert (p.bird_radius, p.core_deg, p.speed_ref) == (BIRD_RADIUS_PX, CORE_DEG, SPEED_REF)
+    assert SPEED_REF == 2.763
 
 
 def _btc(shared_dir, name):

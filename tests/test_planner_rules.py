@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 from game.cells import Cell
-from planner.rebound import SearchParams, merge_intervals, plan_rebounds
+from planner.intervals import merge_intervals
+from planner.rebound import SearchParams, plan_rebounds
 
 GROUND, HILL, PIG = Cell.GROUND, Cell.HILL, Cell.PIG
 
@@ -185,8 +186,9 @@ def test_exact_truth_is_a_rebound_problem(scene):
 
 def test_refined_plan_matches_the_exact_intervals(scene):
     name, rep, pig, truth = scene
-    # the exact tracer flies a point bird, so refine with the point model (no disc, no core)
-    point = SearchParams(bird_radius=0.0, core_deg=0.0)
+    # the exact tracer flies a point bird at one speed, so refine with the paper's model (no
+    # disc, no core, constant speed)
+    point = SearchParams(bird_radius=0.0, core_deg=0.0, speed_ref=None)
     res = plan_rebounds(rep, ORIGIN, pig, V, G, REST, FRIC, edge=8, max_expansions=15000,
                         params=point)
     ov = overlap(res.intervals, truth)

@@ -56,8 +56,9 @@ def test_search_params_reject_a_non_positive_reference():
 
 
 def test_game_model_on_btc4_is_precise(shared_dir):
-    """BTC-4 with the bench's game model: every returned degree is a hand-found one."""
-    from benchmarks.btc import GAME_CORE_DEG, GAME_SPEED_REF, precision_recall
+    """BTC-4 with the default (the bench's game model): every returned degree is a
+    hand-found one."""
+    from benchmarks.btc import precision_recall
 
     btc = shared_dir / "btc"
     if not (btc / "scenes.json").is_file():
@@ -66,7 +67,6 @@ def test_game_model_on_btc4_is_precise(shared_dir):
              if s["name"] == "BTC-4")
     res = plan_rebounds(load_representation(btc / s["image"]), s["origin"], s["target"],
                         s["velocity"], s["gravity"], s["restitution"], s["friction"], edge=8,
-                        max_expansions=20000,
-                        params=SearchParams(speed_ref=GAME_SPEED_REF, core_deg=GAME_CORE_DEG))
+                        max_expansions=20000)
     p, r, solved = precision_recall(res.intervals, s["possible_intervals_deg"])
     assert solved and p >= 0.95 and r >= 0.5, (res.intervals, p, r)
