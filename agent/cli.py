@@ -1,7 +1,7 @@
 """The ``cornershot`` command line.
 
 Each area of the code base contributes its own sub-commands from a module of its own
-(``protocol/cli.py``, ``planner/cli.py``, ...) that defines ``register(subparsers)``.
+(``simulator/serve_cli.py``, ``planner/cli.py``, ...) that defines ``register(subparsers)``.
 This module only collects them, so that no two areas edit the same file to add a command.
 A command's handler is stored with ``parser.set_defaults(func=handler)``; the handler takes the
 parsed ``argparse.Namespace`` and returns the process exit code.
@@ -19,7 +19,7 @@ from importlib.metadata import PackageNotFoundError, version
 #: Modules that contribute sub-commands, in the order they appear in ``--help``.
 COMMAND_MODULES: tuple[str, ...] = (
     "agent.commands",
-    "protocol.cli",
+    "simulator.serve_cli",
     "simulator.cli",
     "vision.cli",
     "planner.cli",
@@ -47,13 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name == name:  # that area has no commands yet
-                continue
-            raise
-        module.register(subparsers)
+        importlib.import_module(name).register(subparsers)
     return parser
 
 

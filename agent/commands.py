@@ -1,7 +1,8 @@
 """The agent's sub-commands: ``cornershot play``, ``cornershot demo``, ``cornershot replay``.
 
-Registered by ``agent/cli.py``; heavy modules are imported inside the handlers so that
-``cornershot --help`` stays fast. ``play`` reads its defaults for host, port and team from the
+Registered by ``agent/cli.py``. The handlers import the agent (and with it vision, the planner
+and the simulator: 0.3–0.5 s) inside their bodies, so that ``cornershot --help`` and the
+other areas' commands stay fast. ``play`` reads its defaults for host, port and team from the
 environment (``CORNERSHOT_HOST``, ``CORNERSHOT_PORT``, ``CORNERSHOT_TEAM``), which is how the
 Docker image is pointed at a server.
 """
@@ -9,10 +10,12 @@ Docker image is pointed at a server.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
-from typing import Any
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the handlers import the agent themselves (start-up time, see above)
+    from agent.config import PlayConfig
 
 
 def _env_int(name: str, default: int) -> int:
@@ -91,54 +94,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     replay.set_defaults(func=_replay)
 
 
-# --- output ---------------------------------------------------------------------------------
-def format_table(levels: list[dict[str, Any]], decision_by_level: dict[int, float]) -> str:
-    """The demo/play table: level, won, score, shots, solving method, median think time.
-
-    >>> print(format_table([{"level": 1, "won": True, "score": 30000, "shots": 2,
-    ...                      "methods": ["direct", "rebound"]}], {1: 0.42}))
-    level  won    score  shots  solved by  think s
-        1  yes    30000      2  rebound       0.42
-    """
-    head = f"{'level':>5}  {'won':<3}  {'score':>7}  {'shots':>5}  {'solved by':<9}  {'think s':>7}"
-    rows = [head]
-    for lv in levels:
-        solved = lv["methods"][-1] if lv["won"] and lv["methods"] else "-"
-        think = decision_by_level.get(lv["level"])
-        rows.append(
-            f"{lv['level']:>5}  {'yes' if lv['won'] else 'no':<3}  {lv['score']:>7}  "
-            f"{lv['shots']:>5}  {solved:<9}  {'-' if think is None else f'{think:.2f}':>7}"
-        )
-    return "\n".join(rows)
-
-
-def _median_by_level(records: list[Any]) -> dict[int, float]:
-    import statistics
-
-    by: dict[int, list[float]] = {}
-    for rec in records:
-        by.setdefault(rec.level, []).append(rec.vision_s + rec.decision_s)
-    return {lv: statistics.median(v) for lv, v in by.items()}
-
-
-def _report(result: Any, as_json: bool, title: str = "") -> None:
-    if as_json:
-        print(json.dumps(result.to_json(), separators=(",", ":")))
-        return
-    if title:
-        print(title)
-    print(format_table(result.levels, _median_by_level(result.records)))
-    print(
-        f"levels won {result.levels_won}/{len(result.levels)}, total score {result.total_score}, "
-        f"stopped: {result.stop_reason}"
-    )
-
-
 # --- handlers -------------------------------------------------------------------------------
-def _config(args: argparse.Namespace, **extra: Any):
+def _config(args: argparse.Namespace) -> PlayConfig:
+    from agent.config import PlayConfig
+    from agent.connection import Backoff
     from agent.levels import LevelSpecError, parse_level_spec
-    from agent.loop import PlayConfig
-    from agent.reconnect import Backoff
 
     try:
         levels = parse_level_spec(args.levels)
@@ -153,13 +113,13 @@ def _config(args: argparse.Namespace, **extra: Any):
             plan_budget_s=args.plan_budget,
             deep_budget_s=args.deep_budget,
             backoff=Backoff(max_tries=getattr(args, "reconnect_tries", 10)),
-            **extra,
         )
     except ValueError as exc:
         raise SystemExit(f"cornershot: {exc}") from None
 
 
 def _play(args: argparse.Namespace) -> int:
+    from agent.report import report
     from agent.session import play_round
     from protocol.client import AgentClient
 
@@ -169,7 +129,7 @@ def _play(args: argparse.Namespace) -> int:
         client, strategy=args.strategy, config=config, out=args.out,
         save_images=not args.no_images,
     )
-    _report(result, args.json)
+    report(result, args.json)
     return result.exit_code
 
 

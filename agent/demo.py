@@ -7,31 +7,28 @@ sockets, real protocol bytes), shows a progress bar on stderr and prints the res
 
 from __future__ import annotations
 
-import logging
 import sys
 import time
 from pathlib import Path
-from typing import Any
 
-log = logging.getLogger(__name__)
+from tqdm import tqdm
+
+from agent.config import PlayConfig
+from agent.levels import LevelStats, select_levels
+from agent.report import report
+from agent.session import play_round, simulator_server
+from protocol.client import AgentClient
+from simulator.levels import bundled_level_paths
 
 
 def run_demo(
-    config: Any,
+    config: PlayConfig,
     *,
     strategy: str = "full",
     out: str | Path | None = None,
     as_json: bool = False,
 ) -> int:
-    """Play the bundled levels in-process; print the table (or one JSON line); return 0."""
-    from tqdm import tqdm
-
-    from agent.commands import _report
-    from agent.levels import select_levels
-    from agent.session import play_round, simulator_server
-    from protocol.client import AgentClient
-    from simulator.levels import bundled_level_paths
-
+    """Play the bundled levels in-process; print the table (or one JSON line); exit code."""
     paths = list(bundled_level_paths())
     if not paths:
         print("cornershot demo: no bundled levels in fixtures/levels", file=sys.stderr)
@@ -44,7 +41,7 @@ def run_demo(
         total=n_levels, desc="demo", unit="level", file=sys.stderr, leave=False
     ) as bar:
 
-        def on_level(stats: Any) -> None:
+        def on_level(stats: LevelStats) -> None:
             if stats.won:
                 won.add(stats.level)
             if not stats.open and stats.level not in done:
@@ -57,8 +54,7 @@ def run_demo(
         result = play_round(client, strategy=strategy, config=config, out=out,
                             on_level=on_level)
         bar.update(n_levels - bar.n)
-    _report(result, as_json, title=f"cornershot demo ({strategy}) on {n_levels} bundled levels")
+    report(result, as_json, title=f"cornershot demo ({strategy}) on {n_levels} bundled levels")
     if not as_json:
         print(f"{time.monotonic() - start:.1f} s")
-    return 0 if result.exit_code == 0 else result.exit_code
-
+    return result.exit_code

@@ -12,11 +12,12 @@ Drawn on a copy of the (H, W, 3) uint8 RGB screenshot, screen pixels (y down):
 
 from __future__ import annotations
 
-import math
-from typing import Any
-
 import numpy as np
 from PIL import Image, ImageDraw
+
+from game.launch.aibirds2014 import SlingBox, TrajectoryModel
+from game.plan import ShotPlan
+from game.scene import Scene
 
 YELLOW = (255, 230, 0)
 CYAN = (0, 220, 255)
@@ -27,10 +28,9 @@ ORANGE = (255, 140, 0)
 BLACK = (0, 0, 0)
 
 
-def _parabola(sling: tuple[int, int, int, int], launch_deg: float, width: int, height: int):
+def _parabola(sling: SlingBox, launch_deg: float, width: int, height: int
+              ) -> list[tuple[float, float]]:
     """Points (x, y) px of the model's flight for a launch angle, while on screen."""
-    from game.launch.aibirds2014 import TrajectoryModel
-
     flight = TrajectoryModel().flight(sling, launch_deg)
     xs = np.arange(int(flight.origin[0]), width, 6, dtype=np.float64)
     ys = np.asarray(flight.y_at(xs), dtype=np.float64)
@@ -41,21 +41,18 @@ def _parabola(sling: tuple[int, int, int, int], launch_deg: float, width: int, h
     return list(zip(xs.tolist(), ys.tolist()))
 
 
-def _dots(draw: ImageDraw.ImageDraw, points, colour, r: float = 1.5) -> None:
+def _dots(draw: ImageDraw.ImageDraw, points: list[tuple[float, float]],
+          colour: tuple[int, int, int], r: float = 1.5) -> None:
     for x, y in points:
         draw.ellipse((x - r, y - r, x + r, y + r), fill=colour)
 
 
-def draw_overlay(image: np.ndarray, scene: Any, plan: Any, label: str = "") -> np.ndarray:
+def draw_overlay(image: np.ndarray, scene: Scene, plan: ShotPlan | None, label: str = ""
+                 ) -> np.ndarray:
     """The screenshot with the scene and the plan drawn on it; (H, W, 3) uint8 RGB.
 
-    ``scene`` is a ``game.scene.Scene`` (or anything with ``sling``/``pigs``/``tnt``),
-    ``plan`` a ``ShotPlan``-like object (``focus``, ``release``, ``target``,
-    ``launch_angle_deg``, ``interval_deg``, ``method``); missing parts are not drawn.
-
-    >>> from types import SimpleNamespace as NS
     >>> img = np.zeros((120, 200, 3), np.uint8)
-    >>> out = draw_overlay(img, NS(sling=None, pigs=(), tnt=()), None, "nothing")
+    >>> out = draw_overlay(img, Scene(200, 120, None, "black screenshot"), None, "nothing")
     >>> out.shape, out.dtype, bool(img.any())
     ((120, 200, 3), dtype('uint8'), False)
     """
@@ -63,51 +60,40 @@ def draw_overlay(image: np.ndarray, scene: Any, plan: Any, label: str = "") -> n
     height, width = arr.shape[:2]
     pic = Image.fromarray(arr.copy())
     draw = ImageDraw.Draw(pic)
-
-    sling = getattr(scene, "sling", None)
-    box = None if sling is None else tuple(int(v) for v in getattr(sling, "box", sling))
+    box = None if scene.sling is None else scene.sling.box
     if box is not None:
         x, y, w, h = box
         draw.rectangle((x, y, x + w, y + h), outline=YELLOW, width=2)
-    for pig in getattr(scene, "pigs", ()) or ():
-        r = float(getattr(pig, "r", 6.0))
-        draw.ellipse((pig.x - r - 2, pig.y - r - 2, pig.x + r + 2, pig.y + r + 2),
+    for pig in scene.pigs:
+        draw.ellipse((pig.x - pig.r - 2, pig.y - pig.r - 2, pig.x + pig.r + 2, pig.y + pig.r + 2),
                      outline=GREEN, width=2)
-    for tnt in getattr(scene, "tnt", ()) or ():
+    for tnt in scene.tnt:
         x, y, w, h = tnt.bbox
         draw.rectangle((x, y, x + w, y + h), outline=ORANGE, width=2)
-
     if plan is not None:
-        focus = getattr(plan, "focus", None)
-        release = getattr(plan, "release", None)
-        if focus is not None and release is not None:
-            draw.line((*release, *focus), fill=WHITE, width=1)
-            draw.ellipse((release[0] - 3, release[1] - 3, release[0] + 3, release[1] + 3),
-                         outline=WHITE, width=1)
-        if focus is not None:
-            draw.ellipse((focus[0] - 2, focus[1] - 2, focus[0] + 2, focus[1] + 2), fill=YELLOW)
-        if box is not None:
-            interval = getattr(plan, "interval_deg", None)
-            if interval is not None:
-                for edge in interval:  # launch angles, like launch_angle_deg
-                    try:
-                        _dots(draw, _parabola(box, float(edge), width, height), CYAN, 1.0)
-                    except Exception:  # an angle outside the model: no edge drawn
-                        pass
-            launch = getattr(plan, "launch_angle_deg", None)
-            if launch is not None and math.isfinite(launch):
-                try:
-                    _dots(draw, _parabola(box, float(launch), width, height), YELLOW)
-                except Exception:  # a degenerate angle: no parabola, the rest still drawn
-                    pass
-        target = getattr(plan, "target", None)
-        if target is not None:
-            tx, ty = float(target[0]), float(target[1])
-            draw.line((tx - 9, ty, tx + 9, ty), fill=RED, width=2)
-            draw.line((tx, ty - 9, tx, ty + 9), fill=RED, width=2)
-            draw.ellipse((tx - 6, ty - 6, tx + 6, ty + 6), outline=RED, width=1)
-
+        _draw_plan(draw, plan, box, width, height)
     if label:
         draw.rectangle((0, 0, width, 13), fill=BLACK)
         draw.text((3, 1), label, fill=WHITE)
     return np.asarray(pic)
+
+
+def _draw_plan(draw: ImageDraw.ImageDraw, plan: ShotPlan, box: SlingBox | None, width: int,
+               height: int) -> None:
+    """The pull line, the focus, the parabolas of the launch angle and the interval's edges,
+    and the target's cross-hair."""
+    draw.line((*plan.release, *plan.focus), fill=WHITE, width=1)
+    rx, ry = plan.release
+    draw.ellipse((rx - 3, ry - 3, rx + 3, ry + 3), outline=WHITE, width=1)
+    fx, fy = plan.focus
+    draw.ellipse((fx - 2, fy - 2, fx + 2, fy + 2), fill=YELLOW)
+    if box is not None:
+        edges = () if plan.interval_deg is None else plan.interval_deg
+        curves = [(e, CYAN, 1.0) for e in edges] + [(plan.launch_angle_deg, YELLOW, 1.5)]
+        for angle, colour, r in curves:  # launch angles (degrees)
+            _dots(draw, _parabola(box, float(angle), width, height), colour, r)
+    if plan.target is not None:
+        tx, ty = plan.target
+        draw.line((tx - 9, ty, tx + 9, ty), fill=RED, width=2)
+        draw.line((tx, ty - 9, tx, ty + 9), fill=RED, width=2)
+        draw.ellipse((tx - 6, ty - 6, tx + 6, ty + 6), outline=RED, width=1)

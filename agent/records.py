@@ -21,20 +21,25 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from PIL import Image
+
+from game.plan import ShotPlan
+from game.scene import Scene
 
 log = logging.getLogger(__name__)
 
 SHOTS_FILE = "shots.jsonl"
 EVENTS_FILE = "events.jsonl"
 IMAGES_DIR = "shots"
+SUMMARY_FILE = "summary.json"
 
 
-def _jsonable(value: Any) -> Any:
+def jsonable(value: Any) -> Any:
     """Tuples to lists, numpy scalars to Python numbers, recursively."""
     if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
+        return {str(k): jsonable(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
+        return [jsonable(v) for v in value]
     if isinstance(value, np.generic):
         return value.item()
     if isinstance(value, np.ndarray):
@@ -42,30 +47,22 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
-def summarise_scene(scene: Any) -> dict[str, Any]:
-    """A small JSON summary of a vision ``Scene`` (duck-typed; missing parts are left out).
-
-    Holds the sling box, the counts of pigs / blocks / TNT, pig centres, birds by type, the
-    bird on the sling and vision's ``reason`` ("" when the sling was found).
-    """
-    out: dict[str, Any] = {}
-    sling = getattr(scene, "sling", None)
-    out["sling"] = None if sling is None else list(getattr(sling, "box", sling))
-    out["reason"] = getattr(scene, "reason", "")
-    pigs = list(getattr(scene, "pigs", ()) or ())
-    out["pigs"] = [[getattr(p, "x", 0), getattr(p, "y", 0)] for p in pigs]
+def summarise_scene(scene: Scene) -> dict[str, Any]:
+    """A small JSON summary of a vision ``Scene``: the sling box, the pig centres, the birds
+    by type, the bird on the sling, the counts of blocks and TNT, and vision's ``reason`` ("" when
+    the sling was found)."""
     birds: dict[str, int] = {}
-    for b in getattr(scene, "birds", ()) or ():
-        kind = str(getattr(b, "type", "?"))
-        birds[kind] = birds.get(kind, 0) + 1
-    out["birds"] = birds
-    try:
-        out["bird_on_sling"] = getattr(scene, "bird_on_sling", None)
-    except Exception:  # a scene without a sling may not know; the summary must not fail
-        out["bird_on_sling"] = None
-    out["blocks"] = len(getattr(scene, "blocks", ()) or ())
-    out["tnt"] = len(getattr(scene, "tnt", ()) or ())
-    return _jsonable(out)
+    for b in scene.birds:
+        birds[b.type] = birds.get(b.type, 0) + 1
+    return jsonable({
+        "sling": None if scene.sling is None else list(scene.sling.box),
+        "reason": scene.reason,
+        "pigs": [[p.x, p.y] for p in scene.pigs],
+        "birds": birds,
+        "bird_on_sling": scene.bird_on_sling,
+        "blocks": len(scene.blocks),
+        "tnt": len(scene.tnt),
+    })
 
 
 @dataclass(frozen=True)
@@ -74,10 +71,10 @@ class ShotRecord:
 
     ``shot`` is the 1-based number of the shot over the whole log (continued on resume);
     ``attempt`` the 1-based attempt at the level in this run; ``screenshot``/``overlay`` paths
-    relative to the log's folder (``None`` when images are off); ``plan`` fields follow
-    ``strategy.rules.ShotPlan``; ``fallbacks`` names every fallback taken for this shot;
-    ``choice`` how the plan was chosen (quick, cached, deep, remembered, fan, explore: see
-    :mod:`strategy.memory`);
+    relative to the log's folder (``None`` when images are off); the plan's fields follow
+    :class:`game.plan.ShotPlan`; ``fallbacks`` names every fallback taken for this shot;
+    ``choice`` how the plan was chosen (:data:`strategy.policy.CHOICES`: quick, cached, deep,
+    remembered, arc, fan, sweep, explore, fallback);
     ``state_after`` the game state name once the scene settled (``TERMINATED`` or
     ``CONNECTION_LOST`` when the round or the connection ended before it could be read, the shot
     perhaps made); ``score`` the agent's best
@@ -120,8 +117,31 @@ class ShotRecord:
         if self.tap_ms < 0:
             raise ValueError(f"tap_ms must be >= 0, got {self.tap_ms}")
 
+    @classmethod
+    def of(cls, shot: int, level: int, attempt: int, shot_in_attempt: int, scene: Scene,
+           plan: ShotPlan, *, vision_s: float, decision_s: float, accepted: bool,
+           state_after: str, score: int, fallbacks: tuple[str, ...], choice: str) -> ShotRecord:
+        """The record of ``plan`` shot on ``scene`` (images are added later)."""
+        return cls(
+            shot=shot, level=level, attempt=attempt, shot_in_attempt=shot_in_attempt,
+            scene=summarise_scene(scene), method=plan.method, target=plan.target,
+            target_kind=plan.target_kind, interval_deg=plan.interval_deg,
+            launch_angle_deg=plan.launch_angle_deg, focus=plan.focus, release=plan.release,
+            dx=plan.dx, dy=plan.dy, tap_ms=plan.tap_ms, reason=plan.reason,
+            vision_s=round(vision_s, 4), decision_s=round(decision_s, 4), accepted=accepted,
+            state_after=state_after, score=int(score), fallbacks=fallbacks, choice=choice,
+        )
+
+    def label(self) -> str:
+        """The overlay's caption: level, attempt, shot, method, interval, tap, outcome."""
+        iv = "" if self.interval_deg is None else (
+            f" [{self.interval_deg[0]:.1f}°, {self.interval_deg[1]:.1f}°]")
+        return (f"level {self.level} attempt {self.attempt} shot {self.shot_in_attempt}: "
+                f"{self.method}{iv} tap {self.tap_ms} ms -> {self.state_after} "
+                f"(think {self.vision_s + self.decision_s:.2f} s)")
+
     def to_json(self) -> dict[str, Any]:
-        return _jsonable(asdict(self))
+        return jsonable(asdict(self))
 
 
 class ShotLog:
@@ -179,7 +199,7 @@ class ShotLog:
     @staticmethod
     def _append(path: Path, obj: Mapping[str, Any]) -> None:
         with path.open("a", encoding="utf-8") as fh:
-            fh.write(json.dumps(_jsonable(dict(obj)), separators=(",", ":")) + "\n")
+            fh.write(json.dumps(jsonable(dict(obj)), separators=(",", ":")) + "\n")
             fh.flush()
 
     def append(self, record: ShotRecord) -> None:
@@ -208,12 +228,37 @@ class ShotLog:
         if not self.save_images:
             return None
         try:
-            from PIL import Image
-
             Image.fromarray(np.ascontiguousarray(image, dtype=np.uint8)).save(
                 path, compress_level=1
             )
-        except Exception as exc:  # images are a convenience: never stop the round for one
+        except (OSError, ValueError, TypeError) as exc:  # images are a convenience
             log.warning("could not write %s: %s", path, exc)
             return None
         return path.relative_to(self.folder).as_posix()
+
+    def write_summary(self, summary: Mapping[str, Any]) -> None:
+        """``OUT/summary.json`` (a failure is logged: the round's result is returned anyway)."""
+        path = self.folder / SUMMARY_FILE
+        try:
+            path.write_text(json.dumps(jsonable(dict(summary)), indent=1) + "\n",
+                            encoding="utf-8")
+        except OSError as exc:
+            log.error("could not write %s: %s", path, exc)
+
+
+class EventLog:
+    """One clear log line (logger ``agent.events``) and one ``events.jsonl`` line per event
+    (without a shot log: only the log line). Called as ``events(name, message, severity,
+    **fields)``."""
+
+    def __init__(self, shot_log: ShotLog | None) -> None:
+        self.shot_log = shot_log
+
+    def __call__(self, name: str, message: str, severity: int = logging.WARNING,
+                 **fields: Any) -> None:
+        logging.getLogger("agent.events").log(severity, "%s", message)
+        if self.shot_log is not None:
+            try:
+                self.shot_log.event(name, message=message, **fields)
+            except OSError as exc:
+                log.error("could not write the event log: %s", exc)

@@ -1,15 +1,16 @@
 """``cornershot replay DIR``: vision and the chosen shot for recorded screenshots, offline.
 
 For every ``*.png`` in ``DIR`` (sorted by name; a ``cornershot play --out`` folder works too:
-its ``shots/*-screen.png`` are used and earlier overlays skipped) it runs
-``vision.pipeline.analyse`` and the strategy (with the agent's fallbacks), writes an overlay
+its ``shots/*-screen.png`` are used and earlier overlays skipped) it runs vision and the
+strategy's quick decision (:meth:`strategy.policy.RuleThinker.quick`, the shot the agent takes
+on a scene it sees for the first time; the naive fallback when that fails), writes an overlay
 ``OUT/<stem>-overlay.png`` and prints one JSON line::
 
     {"file": "scene_1.png", "scene": {...}, "plan": {...} | null, "error": null | "...",
      "vision_s": 0.05, "decision_s": 0.4, "overlay": "OUT/scene_1-overlay.png"}
 
-A file that cannot be read, or a screenshot with no sling, gives a line with ``error`` set and
-no plan; the replay goes on. Coordinates are screen pixels (y down).
+A file that cannot be read, a screenshot vision fails on or with no sling gives a line with
+``error`` set and no plan; the replay goes on. Coordinates are screen pixels (y down).
 """
 
 from __future__ import annotations
@@ -21,6 +22,16 @@ from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
+from PIL import Image
+
+from agent.observe import See
+from agent.overlay_draw import draw_overlay
+from agent.records import jsonable, summarise_scene
+from game.plan import ShotPlan
+from game.scene import Scene
+from strategy.fallbacks import fallback_plan
+from strategy.policy import RuleThinker, Thinker
+from vision.pipeline import analyse
 
 log = logging.getLogger(__name__)
 
@@ -35,55 +46,56 @@ def screenshot_files(folder: Path) -> list[Path]:
 
 
 def _read_rgb(path: Path) -> np.ndarray:
-    from PIL import Image
-
     with Image.open(path) as im:
         return np.asarray(im.convert("RGB"), dtype=np.uint8)
 
 
-def replay_one(path: Path, out: Path | None, decide: Any, see: Any, budget_s: float
+def _decide(thinker: Thinker, scene: Scene, budget_s: float, line: dict[str, Any]
+            ) -> ShotPlan | None:
+    """The quick plan (the naive fallback, error noted, when choosing fails); None without a
+    sling."""
+    if scene.sling is None:
+        line["error"] = f"no sling: {scene.reason}"
+        return None
+    try:
+        return thinker.quick(scene, budget_s)
+    except Exception as exc:  # one screenshot's boundary: note the error, shoot the fallback
+        line["error"] = f"decide failed: {type(exc).__name__}: {exc}"
+        return fallback_plan(scene, line["error"])
+
+
+def replay_one(path: Path, out: Path | None, thinker: Thinker, see: See, budget_s: float
                ) -> dict[str, Any]:
     """The JSON line for one screenshot (and its overlay when ``out`` is set)."""
-    from agent.overlay_draw import draw_overlay
-    from agent.records import _jsonable, summarise_scene
-    from strategy.decider import NoSling
-
     line: dict[str, Any] = {"file": path.name, "scene": None, "plan": None, "error": None,
                             "vision_s": None, "decision_s": None, "overlay": None}
     try:
         image = _read_rgb(path)
-    except Exception as exc:  # a corrupt or non-image file: report it, go on
+    except (OSError, ValueError, Image.DecompressionBombError) as exc:  # not a usable image
         line["error"] = f"cannot read {path.name}: {exc}"
         return line
     t = time.monotonic()
     try:
         scene = see(image)
-    except Exception as exc:
+    except Exception as exc:  # one screenshot's boundary: report it, go on with the next
         line["error"] = f"vision failed: {type(exc).__name__}: {exc}"
         return line
     line["vision_s"] = round(time.monotonic() - t, 4)
     line["scene"] = summarise_scene(scene)
-    plan = None
     t = time.monotonic()
-    try:
-        plan = decide(scene, budget_s)
-    except NoSling as exc:
-        line["error"] = f"no sling: {exc}"
-    except Exception as exc:
-        line["error"] = f"decide failed: {type(exc).__name__}: {exc}"
+    plan = _decide(thinker, scene, budget_s, line)
     line["decision_s"] = round(time.monotonic() - t, 4)
     if plan is not None:
-        line["plan"] = _jsonable(plan.to_json()) if hasattr(plan, "to_json") else None
+        line["plan"] = jsonable(plan.to_json())
     if out is not None:
-        method = getattr(plan, "method", "no shot")
+        method = "no shot" if plan is None else plan.method
         label = f"{path.name}: {method}" + (f" ({line['error']})" if line["error"] else "")
+        target = out / f"{path.stem}-overlay.png"
         try:
-            from PIL import Image
-
-            target = out / f"{path.stem}-overlay.png"
-            Image.fromarray(draw_overlay(image, scene, plan, label)).save(target, compress_level=1)
+            Image.fromarray(draw_overlay(image, scene, plan, label)).save(target,
+                                                                          compress_level=1)
             line["overlay"] = target.as_posix()
-        except Exception as exc:
+        except OSError as exc:  # a full disk: the line is still printed
             log.warning("overlay for %s failed: %s", path.name, exc)
     return line
 
@@ -95,16 +107,15 @@ def replay_folder(
     strategy: str = "full",
     budget_s: float = 2.0,
     stream: IO[str],
-    see: Any = None,
-    decide: Any = None,
+    see: See | None = None,
+    thinker: Thinker | None = None,
 ) -> int:
     """Replay every screenshot in ``folder``; one JSON line each on ``stream``; exit code.
 
     ``out`` defaults to ``out/replay/<folder name>``. Returns 0 when at least one screenshot
-    was replayed, 1 when the folder is missing or holds none.
+    was replayed, 1 when the folder is missing or holds none. ``see``/``thinker`` override
+    vision and the strategy (tests).
     """
-    from strategy.decider import Decider
-
     src = Path(folder)
     if not src.is_dir():
         log.error("replay: %s is not a folder", src)
@@ -116,11 +127,9 @@ def replay_folder(
         return 1
     dest = Path(out) if out is not None else Path("out") / "replay" / src.resolve().name
     dest.mkdir(parents=True, exist_ok=True)
-    if see is None:
-        from vision.pipeline import analyse as see
-    decide = decide or Decider(strategy)
+    thinker = thinker or RuleThinker(strategy)
     for path in files:
-        line = replay_one(path, dest, decide, see, budget_s)
+        line = replay_one(path, dest, thinker, see or analyse, budget_s)
         stream.write(json.dumps(line, separators=(",", ":")) + "\n")
         stream.flush()
     return 0

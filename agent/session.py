@@ -13,31 +13,39 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from agent.loop import Agent, PlayConfig, RoundResult
+from agent.config import PlayConfig, RoundResult
+from agent.connection import GameClient
+from agent.levels import LevelStats
+from agent.loop import Agent
+from agent.observe import See
 from agent.records import ShotLog
-from strategy.decider import Decider
-from strategy.memory import ShotMemory
+from protocol.server import GameServer
+from simulator.backend import SimulatorBackend
+from simulator.levels import bundled_level_paths, load_levels
+from strategy.policy import Policy, make_policy
+
+__all__ = ["PlayConfig", "RoundResult", "bundled_levels", "play_round", "simulator_server"]
 
 log = logging.getLogger(__name__)
 
 
 def play_round(
-    client: Any,
+    client: GameClient,
     *,
     strategy: str = "full",
     config: PlayConfig | None = None,
     out: str | Path | None = None,
     save_images: bool = True,
-    on_level: Callable[[Any], None] | None = None,
-    see: Callable[..., Any] | None = None,
-    decide: Callable[..., Any] | None = None,
+    on_level: Callable[[LevelStats], None] | None = None,
+    see: See | None = None,
+    policy: Policy | None = None,
 ) -> RoundResult:
     """Play a round on ``client`` (unconnected; the agent connects) and return the result.
 
-    ``strategy`` "full" or "naive" picks the shot strategy, the level order (the naive
-    strategy uses the official naive agent's order) and whether the agent remembers scenes
-    (full only: :mod:`strategy.memory`); ``out`` the records folder (``None``: no
-    files). ``see``/``decide`` override vision and the Decider (tests).
+    ``strategy`` "full" or "naive" picks the shot policy (:func:`strategy.policy.make_policy`)
+    and the level order (the naive strategy uses the official naive agent's order); ``out`` the
+    records folder (``None``: no files). ``see``/``policy`` override vision and the policy
+    (tests).
     """
     config = config or PlayConfig()
     if strategy == "naive" and config.order == "gain":
@@ -48,61 +56,25 @@ def play_round(
             shot_log = ShotLog(out, save_images=save_images)
         except OSError as exc:  # playing matters more than the records: go on without them
             log.error("cannot write records to %s (%s); playing without records", out, exc)
-    full = strategy == "full"
-    agent = Agent(
-        client,
-        decide or Decider(strategy),
-        see=see,
-        config=config,
-        shot_log=shot_log,
-        on_level=on_level,
-        # the naive baseline has no memory: the official agent neither remembers nor explores
-        memory=ShotMemory() if full else None,
-        explore=Decider("naive", seed=1) if full and decide is None else None,
-        fan=_fan if full and decide is None else None,
-        arcs=_arcs if full and decide is None else None,
-        sweep=_sweep if full and decide is None else None,
-    )
+    policy = policy or make_policy(strategy, seed=config.seed, deep_budget_s=config.deep_budget_s)
+    agent = Agent(client, policy, see=see, config=config, shot_log=shot_log, on_level=on_level)
     return agent.play()
-
-
-def _fan(scene: Any, budget_s: float) -> list[Any]:
-    from strategy.fan import fan_plans
-
-    return fan_plans(scene, budget_s=budget_s)
-
-
-def _arcs(scene: Any, budget_s: float) -> list[Any]:
-    from strategy.explore import model_arcs
-
-    return model_arcs(scene)
-
-
-def _sweep(scene: Any, budget_s: float) -> list[Any]:
-    from strategy.explore import sweep
-
-    return sweep(scene)
 
 
 def bundled_levels(pattern: str = "*.xml") -> list[Path]:
     """The bundled level files (``fixtures/levels``) whose names match ``pattern``, sorted."""
-    from simulator.levels import bundled_level_paths
-
     paths = [Path(p) for p in bundled_level_paths()]
     return sorted(p for p in paths if p.match(pattern))
 
 
-def simulator_server(level_paths: Sequence[str | Path] | None = None, **server_args: Any):
+def simulator_server(level_paths: Sequence[str | Path] | None = None,
+                     **server_args: Any) -> GameServer:
     """A started ``protocol.server.GameServer`` on a free 127.0.0.1 port serving the simulator.
 
     ``level_paths`` default to every bundled level; ``server_args`` go to ``GameServer`` (e.g.
     ``time_limit_min``). Each connection gets a fresh ``SimulatorBackend``. Use as a context
     manager or call ``.stop()``; its port is ``.address[1]``.
     """
-    from protocol.server import GameServer
-    from simulator.backend import SimulatorBackend
-    from simulator.levels import bundled_level_paths, load_levels
-
     paths = list(level_paths) if level_paths is not None else list(bundled_level_paths())
     levels = load_levels(paths)
     if not levels:

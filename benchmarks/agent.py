@@ -29,7 +29,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _play(strategy: str, paths: list[Path], args: argparse.Namespace) -> dict[str, Any]:
-    from agent.loop import PlayConfig
+    # imported here, not at the top: `cornershot --help` imports every bench module
+    from agent.config import PlayConfig
     from agent.session import play_round, simulator_server
     from protocol.client import AgentClient
 

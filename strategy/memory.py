@@ -8,49 +8,53 @@ starts every attempt from the same scene), so a scene seen before is recognised 
 - when the quick plan is only the naive fallback, or it missed before, thinks once more with
   the deep budget (the rebound search often needs more than the quick budget);
 - when that finds nothing either, tries the launch model's plain low and high arcs at each pig
-  (:mod:`strategy.explore`: the path check may be stricter than the game), then the numeric fan
-  search (:mod:`strategy.fan`), widest hitting run first, then a coarse-to-fine sweep of launch
-  angles (skipping angles within 1° of a miss);
+  (:mod:`strategy.candidates.arcs`: the path check may be stricter than the game), then the
+  numeric fan search (:mod:`strategy.candidates.fan`), widest hitting run first, then a
+  coarse-to-fine sweep of launch angles (:mod:`strategy.candidates.sweep`, skipping angles
+  within 1° of a miss);
 - never repeats a plan that missed on that scene: when every plan it has missed, it explores
   with the official naive agent's random shot.
 
-Plans are compared by :func:`plan_key`: the drag and tap time the shot sends.
+Plans are compared by :func:`plan_key`: the drag and tap time the shot sends. The order in
+which all this is tried is :class:`strategy.policy.Policy`'s; this module only remembers.
 """
 
 from __future__ import annotations
 
-from collections.abc import Hashable
 from dataclasses import dataclass
-from typing import Any
 
-Signature = tuple[Hashable, ...]
+from game.plan import ShotPlan
+from game.scene import Scene
+
+PigCentres = tuple[tuple[int, int], ...]
+Signature = tuple[int, PigCentres]
 
 
-def scene_signature(level: int, scene: Any) -> Signature:
+def scene_signature(level: int, scene: Scene) -> Signature:
     """``(level, pig centres)``: the pigs' centres in screen px (whole px), sorted.
 
     Two signatures name the same scene when :meth:`ShotMemory.key` finds them within a few
     pixels of each other (vision's pig centres jitter by a pixel or two between screenshots).
 
-    >>> from types import SimpleNamespace as NS
-    >>> scene_signature(3, NS(pigs=[NS(x=517.2, y=390.0), NS(x=301.0, y=88.4)]))
+    >>> from game.scene import Pig
+    >>> scene_signature(3, Scene(840, 480, None, "x", pigs=(Pig(517.2, 390.0, 5),
+    ...                                                     Pig(301.0, 88.4, 5))))
     (3, ((301, 88), (517, 390)))
     """
-    pigs = getattr(scene, "pigs", ()) or ()
-    return (level, tuple(sorted((int(round(p.x)), int(round(p.y))) for p in pigs)))
+    return (level, tuple(sorted((int(round(p.x)), int(round(p.y))) for p in scene.pigs)))
 
 
-def plan_key(plan: Any) -> tuple[int, int, int]:
+def plan_key(plan: ShotPlan) -> tuple[int, int, int]:
     """Identity of a shot: what is sent — the drag (dx, dy) px and the tap time (ms)."""
-    return (int(plan.dx), int(plan.dy), int(getattr(plan, "tap_ms", 0)))
+    return (plan.dx, plan.dy, plan.tap_ms)
 
 
 @dataclass
 class Tried:
     """One plan used on one scene; ``outcome`` "hit", "miss" or None (not known yet)."""
 
-    plan: Any
-    kind: str  # "quick", "deep" or "explore"
+    plan: ShotPlan
+    kind: str  # how it was chosen: "quick", "deep", "fan", ... (see strategy.policy)
     outcome: str | None = None
 
 
@@ -59,9 +63,9 @@ class ShotMemory:
 
     def __init__(self) -> None:
         self._known: list[Signature] = []
-        self._quick: dict[Signature, Any] = {}
-        self._deep: dict[Signature, Any] = {}
-        self._ideas: dict[tuple[Signature, str], list[Any]] = {}
+        self._quick: dict[Signature, ShotPlan] = {}
+        self._deep: dict[Signature, ShotPlan | None] = {}
+        self._ideas: dict[tuple[Signature, str], list[ShotPlan]] = {}
         self._tried: dict[Signature, list[Tried]] = {}
 
     def key(self, sig: Signature, tolerance_px: float = 6.0) -> Signature:
@@ -79,64 +83,56 @@ class ShotMemory:
         return sig
 
     # --- plans ------------------------------------------------------------------------------
-    def quick(self, sig: Signature) -> Any | None:
+    def quick(self, sig: Signature) -> ShotPlan | None:
         return self._quick.get(sig)
 
-    def set_quick(self, sig: Signature, plan: Any) -> None:
+    def set_quick(self, sig: Signature, plan: ShotPlan) -> None:
         self._quick[sig] = plan
 
     def deep_done(self, sig: Signature) -> bool:
+        """Whether the deep think was started for this scene (None: it failed)."""
         return sig in self._deep
 
-    def deep(self, sig: Signature) -> Any | None:
+    def deep(self, sig: Signature) -> ShotPlan | None:
         return self._deep.get(sig)
 
-    def set_deep(self, sig: Signature, plan: Any) -> None:
+    def set_deep(self, sig: Signature, plan: ShotPlan | None) -> None:
         self._deep[sig] = plan
 
     def ideas_done(self, sig: Signature, name: str) -> bool:
         """Whether the ``name`` ideas ("arc", "fan") were worked out for this scene."""
         return (sig, name) in self._ideas
 
-    def ideas(self, sig: Signature, name: str) -> list[Any]:
+    def ideas(self, sig: Signature, name: str) -> list[ShotPlan]:
         return self._ideas.get((sig, name), [])
 
-    def set_ideas(self, sig: Signature, name: str, plans: list[Any]) -> None:
+    def set_ideas(self, sig: Signature, name: str, plans: list[ShotPlan]) -> None:
         self._ideas[(sig, name)] = list(plans)
 
     # --- outcomes ---------------------------------------------------------------------------
-    def used(self, sig: Signature, plan: Any, kind: str) -> Tried:
+    def used(self, sig: Signature, plan: ShotPlan, kind: str) -> Tried:
         tried = Tried(plan, kind)
         self._tried.setdefault(sig, []).append(tried)
         return tried
 
-    def good(self, sig: Signature) -> Any | None:
+    def good(self, sig: Signature) -> ShotPlan | None:
         """The latest plan that made progress on this scene, if any."""
         for t in reversed(self._tried.get(sig, ())):
             if t.outcome == "hit":
                 return t.plan
         return None
 
-    def missed(self, sig: Signature, plan: Any) -> bool:
+    def missed(self, sig: Signature, plan: ShotPlan) -> bool:
         """Whether this plan (by :func:`plan_key`) missed on this scene before."""
         key = plan_key(plan)
         return any(
             t.outcome == "miss" and plan_key(t.plan) == key for t in self._tried.get(sig, ())
         )
 
-    def near_miss(self, sig: Signature, plan: Any, tolerance_deg: float = 1.0) -> bool:
+    def near_miss(self, sig: Signature, plan: ShotPlan, tolerance_deg: float = 1.0) -> bool:
         """Whether a shot within ``tolerance_deg`` of this plan's launch angle missed here."""
-        angle = getattr(plan, "launch_angle_deg", None)
-        if angle is None:
-            return self.missed(sig, plan)
         return any(
-            t.outcome == "miss"
-            and getattr(t.plan, "launch_angle_deg", None) is not None
-            and abs(float(t.plan.launch_angle_deg) - float(angle)) <= tolerance_deg
+            t.outcome == "miss" and abs(t.plan.launch_angle_deg - plan.launch_angle_deg)
+            <= tolerance_deg
             for t in self._tried.get(sig, ())
         )
-
-    def choose(self, sig: Signature) -> tuple[Any, str] | None:
-        """Without thinking: a plan that hit here, else ``None`` (the caller must plan)."""
-        plan = self.good(sig)
-        return None if plan is None else (plan, "remembered")

@@ -57,7 +57,8 @@ class Penetration:
 
     def allowance(self, type_id: int) -> float:
         """Allowance (scale units) for a type id; 0 for anything that is not a breakable block."""
-        allowances = {Cell.ICE: self.ice, Cell.WOOD: self.wood, Cell.STONE: self.stone}
+        allowances: dict[int, float] = {Cell.ICE: self.ice, Cell.WOOD: self.wood,
+                                        Cell.STONE: self.stone}
         return allowances.get(int(type_id), 0.0)
 
 
@@ -135,6 +136,97 @@ def _types_at(types: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return out, in_x
 
 
+@dataclass(frozen=True)
+class _Walk:
+    """The sampled flight: points (n, 2) px, the cell type under each, which lie inside the
+    image's columns, the unit perpendicular of the flight at each, which samples enter a new
+    pixel, and the index where the bird arrives at the target (n: never)."""
+
+    pts: np.ndarray
+    centre: np.ndarray
+    in_x: np.ndarray
+    perp: np.ndarray
+    new_cell: np.ndarray
+    arrive: int
+
+
+def _walk(types: np.ndarray, flight: Flight, target: Sequence[float], scale: float,
+          arrive_px: float, target_type: int | None) -> _Walk:
+    tx, ty = float(target[0]), float(target[1])
+    pts = _sample_path(flight, tx)
+    dist = np.hypot(pts[:, 0] - tx, pts[:, 1] - ty)
+    centre, in_x = _types_at(types, pts)
+    near_target = dist <= arrive_px
+    if target_type is not None:
+        near_target |= (centre == target_type) & (dist <= arrive_px + 0.5 * scale)
+    arrive = int(np.argmax(near_target)) if near_target.any() else len(pts)
+    d = np.gradient(pts, axis=0)
+    norm = np.hypot(d[:, 0], d[:, 1])
+    norm[norm == 0] = 1.0
+    perp = np.stack([-d[:, 1] / norm, d[:, 0] / norm], axis=1)
+    # dedupe consecutive samples in one pixel so crossed lengths are in px
+    cells = np.floor(pts).astype(np.int64)
+    new_cell = np.ones(len(pts), bool)
+    new_cell[1:] = np.any(cells[1:] != cells[:-1], axis=1)
+    return _Walk(pts, centre, in_x, perp, new_cell, arrive)
+
+
+def _side_hard(types: np.ndarray, walk: _Walk, clearance: float, hard_types: tuple[int, ...]
+               ) -> np.ndarray:
+    """(n,) bool: a never-passable cell on one of the side lines ±``clearance`` px."""
+    side_hard = np.zeros(len(walk.pts), bool)
+    if clearance > 0:
+        for sign in (-1.0, 1.0):
+            side, _ = _types_at(types, walk.pts + sign * clearance * walk.perp)
+            side_hard |= np.isin(side, hard_types)
+    return side_hard
+
+
+def _energy(walk: _Walk, pen: Penetration, scale: float, side_hard: np.ndarray) -> np.ndarray:
+    """(n,) the bird's energy used on breakable blocks up to each sample."""
+    allow = np.zeros(len(walk.pts))
+    for tid in (Cell.ICE, Cell.WOOD, Cell.STONE):
+        allow[walk.centre == tid] = pen.allowance(tid)
+    breakable = (np.isin(walk.centre, (Cell.ICE, Cell.WOOD, Cell.STONE)) & (allow > 0)
+                 & ~side_hard)
+    cost = np.where(breakable & walk.new_cell, 1.0 / np.maximum(allow * scale, 1e-9), 0.0)
+    return np.cumsum(cost)
+
+
+def _obstruction(walk: _Walk) -> tuple[float, int]:
+    """Exposure (weighted obstruction along the whole walk to the target, ignoring allowances)
+    and the hill and ground px on it."""
+    weights = np.zeros(len(walk.pts))
+    for tid, wgt in EXPOSURE_WEIGHTS.items():
+        weights[(walk.centre == tid) & walk.new_cell] = wgt
+    a = walk.arrive
+    terrain = np.isin(walk.centre[:a], (Cell.HILL, Cell.GROUND)) & walk.new_cell[:a]
+    return float(weights[:a].sum()), int(np.sum(terrain))
+
+
+def _crossed(walk: _Walk, end: int) -> dict[str, int]:
+    """Px of each material and terrain crossed before sample ``end``."""
+    crossed: dict[str, int] = {}
+    seg = walk.centre[:end][walk.new_cell[:end]]
+    for seen in np.unique(seg).tolist():
+        if seen in (Cell.ICE, Cell.WOOD, Cell.STONE, Cell.TNT, Cell.HILL, Cell.GROUND):
+            crossed[CELL_NAMES[seen]] = int(np.sum(seg == seen))
+    return crossed
+
+
+def _blocker(types: np.ndarray, walk: _Walk, end: int, grazed: bool, clearance: float,
+             hard_types: tuple[int, ...]) -> str:
+    """The name of what stops the bird at sample ``end`` (on a side line when ``grazed``)."""
+    blocker = int(walk.centre[end])
+    if grazed and blocker not in hard_types:
+        for sign in (-1.0, 1.0):
+            side, _ = _types_at(types, walk.pts[end: end + 1] + sign * clearance * walk.perp[end])
+            if int(side[0]) in hard_types:
+                blocker = int(side[0])
+                break
+    return CELL_NAMES.get(blocker, str(blocker))
+
+
 def check_direct_path(
     representation: np.ndarray,
     flight: Flight,
@@ -166,71 +258,27 @@ def check_direct_path(
         types[max(0, by): max(0, by + bh), max(0, bx): max(0, bx + bw)] = Cell.BACKGROUND
     pen = penetration or Penetration()
     clearance = 0.03 * scale if clearance_px is None else clearance_px
-    tx, ty = float(target[0]), float(target[1])
-    pts = _sample_path(flight, tx)
-    dist = np.hypot(pts[:, 0] - tx, pts[:, 1] - ty)
-    centre, in_x = _types_at(types, pts)
-    near_target = dist <= arrive_px
-    if target_type is not None:
-        near_target |= (centre == target_type) & (dist <= arrive_px + 0.5 * scale)
-    arrive = int(np.argmax(near_target)) if near_target.any() else len(pts)
-    # side lines: perpendicular offsets of ±clearance
-    d = np.gradient(pts, axis=0)
-    norm = np.hypot(d[:, 0], d[:, 1])
-    norm[norm == 0] = 1.0
-    perp = np.stack([-d[:, 1] / norm, d[:, 0] / norm], axis=1)
+    walk = _walk(types, flight, target, scale, arrive_px, target_type)
     hard_types = tuple(
         t for t in _HARD + tuple(m for m in BLOCKS if pen.allowance(m) <= 0)
         if t != target_type
     )
-    side_hard = np.zeros(len(pts), bool)
-    if clearance > 0:
-        for sign in (-1.0, 1.0):
-            side, _ = _types_at(types, pts + sign * clearance * perp)
-            side_hard |= np.isin(side, hard_types)
+    side_hard = _side_hard(types, walk, clearance, hard_types)
     # pixels left/right of the image are unknown: the check ends there as free
-    off = ~in_x
-    stop = arrive
-    if off[:arrive].any():
-        stop = int(np.argmax(off[:arrive]))
-    # dedupe consecutive samples in one pixel so crossed lengths are in px
-    cells = np.floor(pts).astype(np.int64)
-    new_cell = np.ones(len(pts), bool)
-    new_cell[1:] = np.any(cells[1:] != cells[:-1], axis=1)
-    hard = np.isin(centre, hard_types) | side_hard
-    allow = np.zeros(len(pts))
-    for tid in (Cell.ICE, Cell.WOOD, Cell.STONE):
-        allow[centre == tid] = pen.allowance(tid)
-    breakable = np.isin(centre, (Cell.ICE, Cell.WOOD, Cell.STONE)) & (allow > 0) & ~side_hard
-    blocks_now = hard
-    cost = np.where(breakable & new_cell, 1.0 / np.maximum(allow * scale, 1e-9), 0.0)
-    energy = np.cumsum(cost)
-    over = energy > 1.0
-    fail = (blocks_now | over)[:stop]
-    # exposure: weighted obstruction along the whole walk to the target (ignores allowances)
-    weights = np.zeros(len(pts))
-    for tid, wgt in EXPOSURE_WEIGHTS.items():
-        weights[(centre == tid) & new_cell] = wgt
-    exposure = float(weights[:arrive].sum())
-    terrain_px = int(np.sum(np.isin(centre[:arrive], (Cell.HILL, Cell.GROUND)) & new_cell[:arrive]))
+    off = ~walk.in_x
+    stop = walk.arrive
+    if off[:stop].any():
+        stop = int(np.argmax(off[:stop]))
+    hard = np.isin(walk.centre, hard_types) | side_hard
+    energy = _energy(walk, pen, scale, side_hard)
+    fail = (hard | (energy > 1.0))[:stop]
+    exposure, terrain_px = _obstruction(walk)
     end = int(np.argmax(fail)) if fail.any() else stop
-    crossed: dict[str, int] = {}
-    seg = centre[:end][new_cell[:end]]
-    for tid in np.unique(seg):
-        if int(tid) in (Cell.ICE, Cell.WOOD, Cell.STONE, Cell.TNT, Cell.HILL, Cell.GROUND):
-            crossed[CELL_NAMES[int(tid)]] = int(np.sum(seg == tid))
+    crossed = _crossed(walk, end)
     if fail.any():
-        tid = int(centre[end])
-        if side_hard[end] and tid not in hard_types:
-            # grazed on a side line: report what is there
-            for sign in (-1.0, 1.0):
-                side, _ = _types_at(types, pts[end : end + 1] + sign * clearance * perp[end])
-                if int(side[0]) in hard_types:
-                    tid = int(side[0])
-                    break
-        name = CELL_NAMES.get(tid, str(tid))
-        energy_used = math.inf if blocks_now[end] else float(energy[end])
-        return PathCheck(False, (int(pts[end, 0]), int(pts[end, 1])), name, energy_used, crossed,
-                         exposure, terrain_px)
+        name = _blocker(types, walk, end, bool(side_hard[end]), clearance, hard_types)
+        energy_used = math.inf if hard[end] else float(energy[end])
+        return PathCheck(False, (int(walk.pts[end, 0]), int(walk.pts[end, 1])), name,
+                         energy_used, crossed, exposure, terrain_px)
     used = float(energy[stop - 1]) if stop > 0 else 0.0
     return PathCheck(True, None, None, used, crossed, exposure, terrain_px)

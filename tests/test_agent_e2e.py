@@ -3,6 +3,7 @@
 Real sockets and protocol bytes, real vision, planner and physics. Also servers that misbehave:
 one whose connection is cut mid-level (a raw-socket proxy), one that sends garbage screenshots,
 one whose round ends (the termination byte) — the agent survives each and its log is complete.
+Every round here is strict: a bug that a resilience boundary would swallow fails the test.
 """
 
 from __future__ import annotations
@@ -15,9 +16,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agent.loop import PlayConfig
-from agent.reconnect import Backoff
+from agent.config import PlayConfig
+from agent.connection import Backoff
 from agent.session import play_round
+from protocol import errors
 from protocol.client import AgentClient
 from protocol.server import GameServer
 
@@ -33,12 +35,10 @@ def _bundled(pattern: str) -> list[Path]:
 
 
 @pytest.fixture(scope="module")
-def plain_levels(request) -> list[Path]:
-    """The ordinary bundled levels, else the shared Science Birds levels."""
-    paths = [p for p in _bundled("*.xml") if not p.name.startswith("btc_")]
-    if len(paths) < 2:
-        shared = request.getfixturevalue("shared_dir") / "levels"
-        paths = sorted(shared.glob("sb038_given_level-0*.xml"))[:3]
+def plain_levels() -> list[Path]:
+    """The ordinary bundled levels (``fixtures/levels/std_*.xml``)."""
+    paths = _bundled("std_*.xml")
+    assert len(paths) >= 2, "the bundled ordinary levels fixtures/levels/std_*.xml are missing"
     return paths
 
 
@@ -52,7 +52,8 @@ def _server(paths, backend_cls=None, **kw) -> GameServer:
 
 
 def _config(**kw) -> PlayConfig:
-    base = dict(max_attempts=1, plan_budget_s=1.0, backoff=FAST_BACKOFF, settle_poll_s=0.05)
+    base = dict(max_attempts=1, plan_budget_s=1.0, backoff=FAST_BACKOFF, settle_poll_s=0.05,
+                strict=True)
     base.update(kw)
     return PlayConfig(**base)
 
@@ -79,10 +80,7 @@ def _counting(base):
 
 # --- the point of it all --------------------------------------------------------------------
 def test_full_strategy_clears_behind_the_corner_levels_naive_cannot(tmp_path):
-    btc = _bundled("btc_*.xml")
-    if not btc:
-        pytest.skip("no bundled behind-the-corner levels (fixtures/levels/btc_*.xml) yet")
-    btc = btc[:4]  # keep the test short; the benchmark plays them all
+    btc = _bundled("btc_*.xml")[:4]  # keep the test short; the benchmark plays them all
     results = {}
     for strategy in ("full", "naive"):
         with _server(btc) as server:
@@ -214,7 +212,7 @@ def test_a_garbled_screenshot_reply_is_survived_by_reconnecting(plain_levels, tm
     assert proxy.corrupted and proxy.connections == 2
     assert result.exit_code == 0 and result.levels[0]["shots"] >= 1
     lost = [e for e in _lines(tmp_path / "events.jsonl") if e["event"] == "connection_lost"]
-    assert len(lost) == 1 and lost[0]["error"] == "ProtocolError"
+    assert len(lost) == 1 and issubclass(getattr(errors, lost[0]["error"]), errors.ProtocolError)
 
 
 class _GarbageScreens:
@@ -288,8 +286,6 @@ def test_play_command_json_last_line(plain_levels, capsys, tmp_path):
 def test_demo_plays_bundled_levels_and_prints_a_table(capsys):
     from agent.cli import main
 
-    if not _bundled("*.xml"):
-        pytest.skip("no bundled levels (fixtures/levels/*.xml) yet")
     assert main(["demo", "--levels", "1", "--max-attempts", "1"]) == 0
     out = capsys.readouterr().out.splitlines()
     head = out.index(next(x for x in out if x.startswith("level  won")))

@@ -4,18 +4,23 @@ No sockets. A level is won by a shot whose ``dx`` is the level's winning ``dx`` 
 decide function encodes its method in ``dx``); each level has ``birds`` birds, and running out
 of them is LOST. Screenshots are tiny arrays: pixel (0, 0) channel 0 holds the level number
 (0 = a blank screen), so :func:`fake_see` can build a real ``game.scene.Scene`` from them.
+:class:`FakeThinker` is a :class:`strategy.policy.Thinker` made of plain functions, so a test
+policy is ``Policy(FakeThinker(decide), memory=…)``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from game.plan import ShotPlan
 from game.scene import Pig, Scene, Sling
 from protocol.errors import ConnectionLost, ServerTerminated
 from protocol.gamestate import GameState
-from strategy.decider import FallbackPlan
+from strategy.memory import ShotMemory
+from strategy.policy import Policy
 
 REBOUND_DX = -100
 DIRECT_DX = -50
@@ -155,9 +160,9 @@ def fake_see(image: np.ndarray) -> Scene:
     return Scene(image.shape[1], image.shape[0], SLING, "", pigs=(Pig(500.0, 300.0, 8.0),))
 
 
-def make_plan(method: str, dx: int, tap_ms: int = 0, reason: str = "") -> FallbackPlan:
+def make_plan(method: str, dx: int, tap_ms: int = 0, reason: str = "") -> ShotPlan:
     fx, fy = 188, 273
-    return FallbackPlan(
+    return ShotPlan(
         target=(500.0, 300.0),
         target_kind="pig",
         method=method,
@@ -172,14 +177,47 @@ def make_plan(method: str, dx: int, tap_ms: int = 0, reason: str = "") -> Fallba
     )
 
 
-def decide_full(scene, budget_s: float) -> FallbackPlan:
+def decide_full(scene, budget_s: float) -> ShotPlan:
     """A fake full strategy: always finds the rebound shot."""
     return make_plan("rebound", REBOUND_DX)
 
 
-def decide_naive(scene, budget_s: float) -> FallbackPlan:
+def decide_naive(scene, budget_s: float) -> ShotPlan:
     """A fake naive strategy: always the direct shot."""
     return make_plan("direct", DIRECT_DX)
+
+
+Decide = Callable[[Scene, float], ShotPlan]
+
+
+class FakeThinker:
+    """A :class:`strategy.policy.Thinker` of plain functions: ``quick(scene, budget)``, the
+    ideas by kind (missing kinds give none) and ``explore`` (default: the quick plan)."""
+
+    def __init__(self, quick: Decide, ideas: dict[str, Callable] | None = None,
+                 explore: Decide | None = None) -> None:
+        self._quick, self._ideas, self._explore = quick, ideas or {}, explore
+        self.calls: list[tuple[str, float]] = []
+
+    def quick(self, scene: Scene, budget_s: float) -> ShotPlan:
+        self.calls.append(("quick", budget_s))
+        return self._quick(scene, budget_s)
+
+    def ideas(self, kind: str, scene: Scene, budget_s: float) -> list[ShotPlan]:
+        self.calls.append((kind, budget_s))
+        source = self._ideas.get(kind)
+        return [] if source is None else list(source(scene, budget_s))
+
+    def explore(self, scene: Scene, budget_s: float) -> ShotPlan:
+        self.calls.append(("explore", budget_s))
+        return (self._explore or self._quick)(scene, budget_s)
+
+
+def fake_policy(decide: Decide = decide_full, *, memory: bool = False, deep_budget_s: float = 5.0,
+                **thinker) -> Policy:
+    """A policy over :class:`FakeThinker` (with a scene memory if ``memory``)."""
+    return Policy(FakeThinker(decide, **thinker), memory=ShotMemory() if memory else None,
+                  deep_budget_s=deep_budget_s)
 
 
 class FakeClock:

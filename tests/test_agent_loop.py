@@ -1,4 +1,7 @@
-"""The playing loop against an in-memory fake game: no sockets, no real time."""
+"""The playing loop against an in-memory fake game: no sockets, no real time.
+
+Every run is strict (a bug swallowed by a resilience boundary fails the test) except in the
+tests of the fallbacks themselves, which say ``strict=False``."""
 
 from __future__ import annotations
 
@@ -12,29 +15,30 @@ from test_agent_fakes import (
     FakeClock,
     decide_full,
     decide_naive,
+    fake_policy,
     fake_see,
     make_plan,
 )
 
-from agent.loop import Agent, PlayConfig
-from agent.reconnect import Backoff
+from agent.config import PlayConfig
+from agent.connection import Backoff
+from agent.loop import Agent
 from agent.records import ShotLog
 from protocol.gamestate import GameState
-from strategy.memory import ShotMemory
 
 FAST = Backoff(initial_s=0.01, factor=2.0, max_delay_s=0.05, max_tries=4)
 
 
-def run(client, decide=decide_full, out=None, clock=None, **cfg):
+def run(client, decide=decide_full, out=None, clock=None, draw=None, see=fake_see, **cfg):
     clock = clock or FakeClock()
-    config = PlayConfig(backoff=FAST, settle_poll_s=0.01, **cfg)
+    config = PlayConfig(**{"backoff": FAST, "settle_poll_s": 0.01, "strict": True, **cfg})
     agent = Agent(
         client,
-        decide,
-        see=fake_see,
+        fake_policy(decide),
+        see=see,
         config=config,
         shot_log=None if out is None else ShotLog(out),
-        draw=lambda image, scene, plan, label: image,
+        draw=draw or (lambda image, scene, plan, label: image),
         clock=clock,
         sleep=clock.sleep,
     )
@@ -140,24 +144,43 @@ def test_one_blank_screenshot_is_survived_by_looking_again():
     assert result.records[0].fallbacks == ("no sling (blank screenshot): zoom out",)
 
 
-def test_failing_vision_and_failing_decide_give_a_default_shot():
+def test_failing_decide_gives_the_naive_fallback_or_raises_when_strict(tmp_path):
     def broken_decide(scene, budget):
         raise RuntimeError("planner exploded")
 
     client = FakeClient([None], birds=1)
-    _, result = run(client, decide=broken_decide, max_attempts=1)
-    assert result.records[0].method == "default"
-    assert result.records[0].reason.startswith("fallback: decide failed")
-    # 45° from the sling: release = ref + 10·h·(−cos, sin)
-    assert client.shots[0][:4] == (188, 273, -516, 516)
+    _, result = run(client, decide=broken_decide, max_attempts=1, strict=False, out=tmp_path)
+    rec = result.records[0]
+    assert (rec.method, rec.choice, rec.fallbacks) == ("naive", "fallback", ("naive shot",))
+    assert rec.reason.startswith("fallback: choosing failed: RuntimeError: planner exploded; "
+                                 "official naive agent")
+    events = [json.loads(x) for x in (tmp_path / "events.jsonl").read_text().splitlines()]
+    assert [e["error"] for e in events if e["event"] == "decide_failed"] == ["RuntimeError"]
+    with pytest.raises(RuntimeError, match="planner exploded"):
+        run(FakeClient([None], birds=1), decide=broken_decide, max_attempts=1)
 
+
+def test_failing_vision_is_a_scene_without_a_sling_or_raises_when_strict():
     def broken_see(image):
         raise ValueError("bad pixels")
 
-    agent = Agent(FakeClient([REBOUND_DX]), decide_full, see=broken_see,
-                  config=PlayConfig(backoff=FAST), clock=FakeClock(), sleep=lambda s: None)
-    result = agent.play()
+    _, result = run(FakeClient([REBOUND_DX]), see=broken_see, strict=False)
     assert result.exit_code == 0 and not result.levels[0]["won"]
+    assert result.levels[0]["shots"] == 0
+    with pytest.raises(ValueError, match="bad pixels"):
+        run(FakeClient([REBOUND_DX]), see=broken_see)
+
+
+def test_failing_overlay_costs_the_overlay_only_or_raises_when_strict(tmp_path):
+    def broken_draw(image, scene, plan, label):
+        raise IndexError("a bug in the drawing")
+
+    _, result = run(FakeClient([REBOUND_DX]), out=tmp_path, draw=broken_draw, strict=False)
+    assert result.levels[0]["won"]
+    rec = json.loads((tmp_path / "shots.jsonl").read_text().splitlines()[0])
+    assert rec["overlay"] is None and (tmp_path / rec["screenshot"]).is_file()
+    with pytest.raises(IndexError):
+        run(FakeClient([REBOUND_DX]), out=tmp_path / "strict", draw=broken_draw)
 
 
 def test_connection_lost_mid_level_reconnects_and_resumes(tmp_path):
@@ -302,7 +325,7 @@ def test_an_unexpected_error_costs_one_level_not_the_round(tmp_path):
             return super().do_screenshot()
 
     client = Buggy([REBOUND_DX, REBOUND_DX])
-    _, result = run(client, out=tmp_path, max_attempts=1)
+    _, result = run(client, out=tmp_path, max_attempts=1, strict=False)
     assert result.exit_code == 0
     assert [lv["won"] for lv in result.levels] == [False, True]
     events = [json.loads(x) for x in (tmp_path / "events.jsonl").read_text().splitlines()]
@@ -317,8 +340,10 @@ def test_too_many_unexpected_errors_stop_the_round():
         def load_level(self, level):
             raise RuntimeError("always")
 
-    _, result = run(Broken([REBOUND_DX] * 9), max_attempts=1)
+    _, result = run(Broken([REBOUND_DX] * 9), max_attempts=1, strict=False)
     assert result.exit_code == 1 and result.stop_reason == "errors"
+    with pytest.raises(RuntimeError, match="always"):
+        run(Broken([REBOUND_DX] * 9), max_attempts=1)
 
 
 def test_rejected_team_stops_with_exit_code_1():
@@ -375,9 +400,9 @@ def test_memory_replays_hits_thinks_deeper_after_a_miss_and_explores():
 
     client = TwoPigs([None], birds=2)
     clock = FakeClock()
-    agent = Agent(client, decide, see=see_pigs, memory=ShotMemory(),
+    agent = Agent(client, fake_policy(decide, memory=True, deep_budget_s=4.0), see=see_pigs,
                   config=PlayConfig(backoff=FAST, max_attempts=2, plan_budget_s=1.0,
-                                    deep_budget_s=4.0),
+                                    deep_budget_s=4.0, strict=True),
                   clock=clock, sleep=clock.sleep)
     result = agent.play()
     assert result.levels[0]["won"]
@@ -386,19 +411,43 @@ def test_memory_replays_hits_thinks_deeper_after_a_miss_and_explores():
     assert [s[2] for s in client.shots] == [REBOUND_DX, REBOUND_DX, REBOUND_DX, DIRECT_DX]
 
 
-def test_memory_explores_when_every_plan_missed():
+def test_memory_explores_when_every_plan_missed(tmp_path):
     client = FakeClient([DIRECT_DX], birds=3)
     clock = FakeClock()
-    agent = Agent(client, decide_full, see=fake_see, memory=ShotMemory(),
-                  explore=lambda s, b: make_plan("naive", DIRECT_DX),
-                  fan=lambda s, b: [make_plan("fan", -77)],
-                  config=PlayConfig(backoff=FAST, plan_budget_s=1.0, deep_budget_s=4.0),
+    policy = fake_policy(decide_full, memory=True, deep_budget_s=4.0,
+                         explore=lambda s, b: make_plan("naive", DIRECT_DX),
+                         ideas={"fan": lambda s, b: [make_plan("fan", -77)]})
+    agent = Agent(client, policy, see=fake_see, shot_log=ShotLog(tmp_path, save_images=False),
+                  config=PlayConfig(backoff=FAST, plan_budget_s=1.0, deep_budget_s=4.0,
+                                    strict=True),
                   clock=clock, sleep=clock.sleep)
     result = agent.play()
     assert result.levels[0]["won"]
     # the rebound plan missed; deep gave the same plan; the fan's run missed; explore hit
     assert [r.choice for r in result.records] == ["quick", "fan", "explore"]
     assert [s[2] for s in client.shots] == [REBOUND_DX, -77, DIRECT_DX]
+    # the policy thought deep once, worked each idea out once, and said so in the event log
+    assert policy.thinker.calls == [("quick", 1.0), ("quick", 4.0), ("arc", 4.0), ("fan", 4.0),
+                                    ("sweep", 4.0), ("explore", 1.0)]
+    events = [json.loads(x)["event"] for x in (tmp_path / "events.jsonl").read_text().splitlines()]
+    assert events == ["deep_think", "arc_ideas", "fan_ideas", "sweep_ideas", "explore"]
+
+
+def test_an_idea_that_fails_is_worked_out_once_and_the_shot_falls_back():
+    def broken_fan(scene, budget):
+        raise ZeroDivisionError("fan bug")
+
+    client = FakeClient([DIRECT_DX], birds=3)
+    clock = FakeClock()
+    policy = fake_policy(decide_full, memory=True, ideas={"fan": broken_fan},
+                         explore=lambda s, b: make_plan("naive", DIRECT_DX))
+    agent = Agent(client, policy, see=fake_see, config=PlayConfig(backoff=FAST, strict=False),
+                  clock=clock, sleep=clock.sleep)
+    result = agent.play()
+    # quick missed; the fan raised: that shot is the naive fallback; then the sweep (none)
+    # and explore — the broken fan is not asked again
+    assert [r.choice for r in result.records][:2] == ["quick", "fallback"]
+    assert [c for c, _ in policy.thinker.calls].count("fan") == 1
 
 
 def test_an_end_screen_before_the_first_shot_is_not_a_result():

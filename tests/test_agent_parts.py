@@ -1,4 +1,5 @@
-"""The agent's pure parts: level choice, backoff, records, default shot, overlay, CLI, replay."""
+"""The agent's pure parts and the strategy's policy: level choice, backoff, fallbacks, policy,
+overlay, CLI, replay, scene memory, exploration shots, the drag fit."""
 
 from __future__ import annotations
 
@@ -8,14 +9,20 @@ import json
 import numpy as np
 import pytest
 from PIL import Image
-from test_agent_fakes import SLING, make_plan
+from test_agent_fakes import SLING, FakeThinker, make_plan
 
+from agent.connection import Backoff, ReconnectFailed, reconnect
 from agent.levels import LevelChooser, LevelSpecError, parse_level_spec, select_levels
 from agent.overlay_draw import draw_overlay
-from agent.reconnect import Backoff, ReconnectFailed, reconnect
+from game.plan import PlanError, ShotPlan
 from game.scene import Pig, Scene
-from protocol.errors import ConnectionLost
-from strategy.decider import Decider, FallbackPlan, NoSling, default_plan
+from protocol.errors import ConnectionLost, ServerTerminated
+from protocol.gamestate import GameState
+from strategy import fallbacks
+from strategy.fallbacks import default_plan, fallback_plan
+from strategy.ladder import NoShotError
+from strategy.memory import ShotMemory
+from strategy.policy import Decision, Policy, RuleThinker, make_policy
 
 
 # --- levels -------------------------------------------------------------------------------
@@ -101,44 +108,102 @@ def test_reconnect_sleeps_the_backoff_and_reports_the_last_error():
         reconnect(Refusing(9), b, sleep=lambda s: None, retry_on=(ConnectionLost,))
 
 
-# --- decider ------------------------------------------------------------------------------
+def test_reconnect_stops_at_the_termination_byte():
+    """The round is over: reconnecting again and again would end it as 'connection lost'."""
+    class Over:
+        tries = 0
+
+        def close(self):
+            pass
+
+        def connect(self):
+            Over.tries += 1
+            raise ServerTerminated("termination byte 0xff")
+
+    with pytest.raises(ServerTerminated):
+        reconnect(Over(), Backoff(initial_s=0, max_tries=5), sleep=lambda s: None,
+                  retry_on=(ConnectionLost, ServerTerminated))
+    assert Over.tries == 1
+
+
+# --- plans and fallbacks --------------------------------------------------------------------
 def _scene():
     return Scene(840, 480, SLING, "", pigs=(Pig(500.0, 300.0, 8.0), Pig(620.0, 350.0, 8.0)))
 
 
 def test_default_plan_aims_45_degrees_at_the_rightmost_pig():
     p = default_plan(_scene(), "test")
-    assert p.target == (620.0, 350.0) and p.launch_angle_deg == 45.0
+    assert p.target == (620.0, 350.0) and p.launch_angle_deg == pytest.approx(45.0, abs=0.1)
     assert (p.release[0] - p.focus[0], p.release[1] - p.focus[1]) == (p.dx, p.dy) == (-516, 516)
-    with pytest.raises(NoSling, match="blank"):
+    assert p.focus == tuple(int(v) for v in SLING.reference_point)  # the one reference point
+    with pytest.raises(NoShotError, match="blank"):
         default_plan(Scene(840, 480, None, "blank screenshot"), "x")
 
 
-def test_fallback_plan_checks_release_against_dx_dy():
-    with pytest.raises(ValueError, match="must equal"):
-        FallbackPlan(None, "pig", "x", None, 10.0, (0, 0), (5, 5), 4, 5, 0, "")
+def test_shot_plan_checks_its_fields():
+    with pytest.raises(PlanError, match="release − focus"):
+        ShotPlan(None, "pig", "direct", None, 10.0, (0, 0), (5, 5), 4, 5, 0, "")
+    with pytest.raises(PlanError, match="method"):
+        ShotPlan(None, "pig", "lucky", None, 10.0, (0, 0), (5, 5), 5, 5, 0, "")
+    with pytest.raises(PlanError, match="finite"):
+        ShotPlan(None, "pig", "direct", None, float("nan"), (0, 0), (5, 5), 5, 5, 0, "")
+    with pytest.raises(PlanError, match="tap_ms"):
+        ShotPlan(None, "pig", "direct", None, 10.0, (0, 0), (5, 5), 5, 5, -1, "")
+    plan = ShotPlan.from_release(SLING.box, (-328, 789), target=None, method="sweep", reason="r")
+    assert (plan.dx, plan.dy, plan.target_kind, plan.planned) == (-516, 516, "structure", True)
+    assert not make_plan("naive", -1).planned and make_plan("rebound", -1).planned
 
 
-def test_decider_falls_back_full_to_naive_to_default():
-    calls = []
+def test_fallback_is_the_naive_shot_then_the_default_lob(monkeypatch):
+    plan = fallback_plan(_scene(), "search blew up")
+    assert plan.method == "naive"
+    assert plan.reason.startswith("fallback: search blew up; official naive agent")
 
-    def choose(scene, *, strategy, budget_s, edge):
-        calls.append(strategy)
-        if strategy == "full":
-            raise RuntimeError("search blew up")
-        return make_plan("naive", -60)
-
-    plan = Decider("full", choose=choose)(_scene(), 1.0)
-    assert calls == ["full", "naive"] and plan.method == "naive"
-    assert plan.reason.startswith("fallback: full planner failed: search blew up")
-
-    def always_fails(scene, **kw):
+    def broken(*args, **kwargs):
         raise ValueError("no")
 
-    plan = Decider("full", choose=always_fails)(_scene(), 1.0)
-    assert plan.method == "default" and "naive failed" in plan.reason
-    with pytest.raises(NoSling):
-        Decider("full", choose=always_fails)(Scene(10, 10, None, "menu screen"), 1.0)
+    monkeypatch.setattr(fallbacks, "choose_shot", broken)
+    plan = fallback_plan(_scene(), "search blew up")
+    assert plan.method == "default" and "naive failed: no" in plan.reason
+
+
+# --- the policy -----------------------------------------------------------------------------
+def test_make_policy_builds_the_naive_and_the_full_policy():
+    naive, full = make_policy("naive", seed=3), make_policy("full", deep_budget_s=2.0)
+    assert naive.memory is None and full.memory is not None and full.deep_budget_s == 2.0
+    assert isinstance(naive.thinker, RuleThinker) and naive.thinker.strategy == "naive"
+    with pytest.raises(ValueError, match="strategy"):
+        make_policy("clever")
+    with pytest.raises(ValueError, match="idea"):
+        RuleThinker().ideas("dream", _scene(), 1.0)
+    with pytest.raises(ValueError, match="choice"):
+        Decision(make_plan("direct", -1), "lucky")
+
+
+def test_naive_policy_decides_every_scene_afresh_with_one_random_stream():
+    policy = make_policy("naive", seed=0)
+    plans = [policy.choose(1, 1, _scene(), 1.0).plan for _ in range(12)]
+    assert {p.method for p in plans} == {"naive"}
+    assert len({p.target for p in plans}) == 2  # the random pig varies from shot to shot
+    again = make_policy("naive", seed=0)
+    shots = [(p.target, p.dx, p.dy, p.tap_ms) for p in plans]
+    assert [(p.target, p.dx, p.dy, p.tap_ms) for p in
+            (again.choose(1, 1, _scene(), 1.0).plan for _ in range(12))] == shots  # seeded
+
+
+def test_full_policy_skips_a_missed_plan_and_thinks_deeper_without_time_limit_only():
+    thinker = FakeThinker(lambda s, b: make_plan("rebound", -100 if b < 2 else -60))
+    policy = Policy(thinker, memory=ShotMemory(), deep_budget_s=4.0)
+    first = policy.choose(1, 1, _scene(), 1.0)
+    assert first.choice == "quick" and first.plan.dx == -100
+    policy.booked(first, GameState.LOST)
+    # 10 s left in the round: too little for a 4 s deep think, so the model's arcs (none) and
+    # the quick plan's miss leave only exploring
+    short = policy.choose(1, 2, _scene(), 1.0, round_left_s=10.0)
+    assert short.choice == "explore"
+    deep = policy.choose(1, 2, _scene(), 1.0)
+    assert (deep.choice, deep.plan.dx) == ("deep", -60)
+    assert [n.event for n in deep.notes] == ["deep_think"]
 
 
 # --- overlay ------------------------------------------------------------------------------
@@ -185,7 +250,7 @@ def test_play_against_nothing_gives_up_cleanly(capsys):
 
 
 def test_table_format():
-    from agent.commands import format_table
+    from agent.report import format_table
 
     text = format_table(
         [{"level": 3, "won": False, "score": 0, "shots": 4, "methods": ["direct"] * 4}], {}
@@ -211,7 +276,7 @@ def test_replay_writes_an_overlay_and_a_json_line_per_screenshot(tmp_path):
     out = tmp_path / "out"
     stream = io.StringIO()
     code = replay_folder(src, out=out, stream=stream, see=see,
-                         decide=Decider("full", choose=lambda s, **k: make_plan("direct", -50)))
+                         thinker=FakeThinker(lambda s, b: make_plan("direct", -50)))
     assert code == 0
     lines = [json.loads(x) for x in stream.getvalue().splitlines()]
     assert [x["file"] for x in lines] == ["a.png", "b.png", "c.png"]
@@ -237,11 +302,12 @@ def test_scene_memory_outcomes_and_near_misses():
     assert mem.missed(sig, a) and not mem.missed(sig, b) and mem.good(sig) is None
     assert mem.near_miss(sig, b)  # both plans fly launch 11.0°
     mem.used(sig, b, "deep").outcome = "hit"
-    assert mem.good(sig) is b and mem.choose(sig) == (b, "remembered")
+    assert mem.good(sig) is b
 
 
 def test_exploration_arcs_and_sweep_cover_the_range():
-    from strategy.explore import model_arcs, sweep, sweep_angles
+    from strategy.candidates.arcs import model_arcs
+    from strategy.candidates.sweep import sweep, sweep_angles
 
     scene = Scene(840, 480, SLING, "", pigs=(Pig(700.0, 330.0, 8.0),))
     arcs = model_arcs(scene)
@@ -261,7 +327,7 @@ def test_exploration_arcs_and_sweep_cover_the_range():
 
 def test_fan_search_finds_a_pig_in_the_open():
     """On an empty field a fan of numeric flights reaches a pig on the ground directly."""
-    from strategy.fan import fan_plans
+    from strategy.candidates.fan import fan_plans
 
     rep = np.zeros((480, 840, 3), np.uint8)
     rep[400:, :, 0] = 1  # ground
@@ -277,15 +343,20 @@ def test_fan_search_finds_a_pig_in_the_open():
 def test_fit_region_keeps_the_direction_and_passes_the_2014_region_check():
     import math
 
-    from strategy.decider import MIN_DRAG_PX, fit_region
+    from agent.drag import MIN_DRAG_PX, fit_region, fitted
 
     for angle in (-60.0, -45.0, -33.0, -20.0):
         rad = math.radians(angle)
         dx, dy = int(-640 * math.cos(rad)), int(640 * math.sin(rad))
-        fdx, fdy = fit_region(192, 343, dx, dy, ref=(192.0, 343.7))
+        fdx, fdy = fit_region(192, 343, dx, dy)
         assert 343 + fdy >= 100 and 192 + fdx <= 600
         assert math.hypot(fdx, fdy) >= MIN_DRAG_PX
-        before = math.degrees(math.atan2(343 + dy - 343.7, 192 + dx - 192.0))
-        after = math.degrees(math.atan2(343 + fdy - 343.7, 192 + fdx - 192.0))
-        assert abs(before - after) < 0.05
+        assert abs(math.degrees(math.atan2(dy, dx) - math.atan2(fdy, fdx))) < 0.1
     assert fit_region(192, 343, -600, 300) == (-600, 300)
+    steep = ShotPlan.from_release(SLING.box, (700, -200), target=None, method="sweep", reason="")
+    short = fitted(steep)
+    assert short.release[1] >= 100 and short.release[0] <= 600 and short.dx != steep.dx
+    assert (short.release[0] - short.focus[0], short.release[1] - short.focus[1]) == (
+        short.dx, short.dy)
+    normal = make_plan("direct", -50)
+    assert fitted(normal) is normal

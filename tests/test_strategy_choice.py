@@ -23,14 +23,17 @@ from game.launch.aibirds2014 import (
     release_point,
     scene_scale,
 )
+from game.plan import PlanError, ShotPlan
 from game.scene import TNT, Bird, Pig, Scene, Sling
-from strategy.rules import (
-    RECHECK_SHARE,
-    NoShotError,
-    ShotPlan,
-    StrategyError,
-    choose_shot,
-)
+from planner.flight import PixelScene, fly_fan
+from planner.rebound import SearchParams
+from planner.refine import target_mask
+from planner.zones import load_representation
+from simulator.levels import bundled_level_paths, load_level
+from simulator.world import World
+from strategy.candidates.rebound import RECHECK_SHARE
+from strategy.ladder import NoShotError, StrategyError, choose_shot
+from strategy.own_speed import REBOUND_FRICTION, REBOUND_RESTITUTION
 
 SLING = Sling(179, 262, 18, 73)  # reference (188, 273), scale 91
 MODEL = TrajectoryModel()
@@ -218,9 +221,9 @@ def test_shot_plan_validates() -> None:
                 launch_angle_deg=10.0, focus=(188, 273), release=(-500, 300), dx=-688, dy=27,
                 tap_ms=0, reason="x", decision_s=0.0)
     assert ShotPlan(**good).to_json()["dx"] == -688
-    with pytest.raises(StrategyError, match="method"):
+    with pytest.raises(PlanError, match="method"):
         ShotPlan(**{**good, "method": "lucky"})
-    with pytest.raises(StrategyError, match="release − focus"):
+    with pytest.raises(PlanError, match="release − focus"):
         ShotPlan(**{**good, "dx": 0})
 
 
@@ -238,9 +241,6 @@ def _btc_sling(origin, velocity, gravity) -> tuple[int, int, int, int]:
 
 
 def _btc_scene(shared_dir, name: str):
-    pytest.importorskip("planner.rebound")
-    from planner.zones import load_representation
-
     meta = json.loads((shared_dir / "btc" / "scenes.json").read_text())
     scene = next(s for s in meta["scenes"] if s["name"] == name)
     rep = load_representation(shared_dir / "btc" / scene["image"])
@@ -252,9 +252,6 @@ def _btc_scene(shared_dir, name: str):
 
 def _flies_into_pig(scene: Scene, plan: ShotPlan) -> bool:
     """Independent check: the planner's numeric flight of the shot, at the model's own speed."""
-    from planner.flight import PixelScene, fly_fan
-    from planner.refine import target_mask
-
     flight = MODEL.flight_from_release(scene.sling.box, plan.release)
     px = PixelScene.from_representation(scene.representation)
     mask = target_mask(px, plan.target, 9)
@@ -301,8 +298,6 @@ def test_a_tiny_budget_is_a_hard_bound_and_keeps_the_best_shot_so_far() -> None:
 
 
 def test_the_rebound_planner_gets_the_simulators_bounce() -> None:
-    from strategy.rules import REBOUND_FRICTION, REBOUND_RESTITUTION
-
     seen: list[dict] = []
 
     def planner(rep, origin, target, velocity, **kw):
@@ -317,14 +312,8 @@ def test_the_rebound_planner_gets_the_simulators_bounce() -> None:
 
 
 def test_the_bounce_constants_match_the_simulators_bounce_off_the_ground() -> None:
-    from simulator.levels import bundled_level_paths, load_level
-    from simulator.world import World
-    from strategy.rules import REBOUND_RESTITUTION
-
-    paths = [p for p in bundled_level_paths() if p.name.startswith("btc_07")]
-    if not paths:
-        pytest.skip("bundled level btc_07 missing")
-    world = World(load_level(paths[0]))
+    path = next(p for p in bundled_level_paths() if p.name.startswith("btc_07"))
+    world = World(load_level(path))
     world.run_until_stable()
     a = math.radians(-35.0)
     world.launch((10 * math.cos(a), 10 * math.sin(a)), 9.81, origin=(-6.5, -1.0))
@@ -336,13 +325,18 @@ def test_the_bounce_constants_match_the_simulators_bounce_off_the_ground() -> No
     assert after[0] / before[0] == pytest.approx(2 / 3, abs=0.03)  # the disc leaves rolling
 
 
-def test_real_planner_flies_the_launch_models_table_speeds():
-    """The strategy asks the real rebound planner to refine at each angle's own table speed
-    (v_mid is the speed of table entry MID_SPEED_INDEX); stand-in planners get no extras."""
-    from game.launch.aibirds2014 import MID_SPEED_INDEX, SPEEDS
-    from planner.rebound import plan_rebounds
-    from strategy.rules import _planner_kwargs
+def test_the_planner_flies_the_launch_models_table_speeds() -> None:
+    """The strategy asks the rebound planner to refine at each angle's own table speed
+    (v_mid is the speed of table entry MID_SPEED_INDEX)."""
+    from game.launch.aibirds2014 import MID_SPEED_INDEX
 
-    params = _planner_kwargs(plan_rebounds)["params"]
-    assert params.speed_ref == SPEEDS[MID_SPEED_INDEX]
-    assert _planner_kwargs(lambda *a, **k: None) == {}
+    seen: list[dict] = []
+
+    def planner(rep, origin, target, velocity, **kw):
+        seen.append(kw)
+        return _Recorder()(rep, origin, target, velocity, deadline=kw["deadline"])
+
+    choose_shot(_scene(_bunker(_with_pig(_open_rep(), 600, 411)), [(600, 411, 8)]),
+                planner=planner, budget_s=0.5)
+    params = seen[0]["params"]
+    assert isinstance(params, SearchParams) and params.speed_ref == SPEEDS[MID_SPEED_INDEX]

@@ -7,7 +7,7 @@ import pytest
 
 from game.cells import Cell
 from game.launch.aibirds2014 import TrajectoryModel, scene_scale
-from strategy.naive import naive_shot, official_naive_choice, tap_percent
+from strategy.candidates.naive import naive_shot, official_naive_choice, tap_percent
 from strategy.reachability import (
     Penetration,
     check_direct_path,

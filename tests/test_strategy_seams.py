@@ -30,7 +30,7 @@ def test_no_block_strip_across_the_simulator_sky() -> None:
 def test_btc_08_is_planned_through_vision() -> None:
     """btc_08_chute's screenshot through vision: the rebound shot lands in the launch range the
     simulator's 0.1° sweep found winning."""
-    from strategy.rules import choose_shot
+    from strategy.ladder import choose_shot
     from vision.pipeline import analyse
 
     plan = choose_shot(analyse(_screenshot("btc_08_chute.xml")), budget_s=3.0)

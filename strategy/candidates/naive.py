@@ -6,7 +6,9 @@ The official naive agent picks a random pig, takes the low solution of the launc
 high one with probability 1/6 when there are two), shoots 45° when the pig is out of reach, and
 taps yellow birds at 65–89 %, blue at 65–84 %, white and black at 70–89 % of the way from the
 sling to the target (red: no tap; an unknown bird 60 %). :func:`naive_shot` computes such a shot;
-:func:`official_naive_choice` makes the agent's random choices from a ``random.Random``.
+:func:`official_naive_choice` makes the agent's random choices from a ``random.Random``;
+:func:`official_naive_plan` is the whole official shot as a plan, :func:`naive_plan_at` the
+naive shot at a target the strategy chose, :func:`no_pig_plan` the shot when no pig is seen.
 """
 
 from __future__ import annotations
@@ -17,6 +19,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from game.launch.aibirds2014 import TrajectoryModel, release_angle, release_point
+from game.plan import ShotPlan
+from game.scene import Scene
+from strategy.aim import Aim
+from strategy.targets import Target, structure_target, structures
 
 #: Tap percentages (inclusive ranges) per bird type; None: no tap.
 TAP_PERCENT_RANGES: dict[str, tuple[int, int] | None] = {
@@ -131,3 +137,47 @@ def official_naive_choice(
     index = rng.randrange(n_pigs)
     high = rng.randrange(6) == 0  # 1 in 6, as the official agent's nextInt(6) == 0
     return index, high
+
+
+# -- naive shots as plans ---------------------------------------------------------------------
+def official_naive_plan(aim: Aim, scene: Scene, pigs: list[Target], rng: random.Random
+                        ) -> ShotPlan:
+    """The official naive agent's shot: a random pig, the high arc one time in six, a random tap
+    in the bird's range, the official (truncated) release point."""
+    if not pigs:
+        return no_pig_plan(aim, scene, nearest=False)
+    index, high = official_naive_choice(len(pigs), rng)
+    target = pigs[index]
+    pct = tap_percent(aim.bird, rng)
+    shot = naive_shot(aim.sling, target.point, bird=aim.bird, high=high, tap=pct, model=aim.model)
+    reason = (f"official naive agent: random pig {index + 1} of {len(pigs)}, {shot.reason}"
+              + (f", tap at {pct} %" if pct else ""))
+    aim.note(reason)
+    return aim.plan(target, "naive", shot.release, reason, tap_ms=shot.tap_ms)
+
+
+def naive_plan_at(aim: Aim, target: Target, why: str, *, high: bool = False) -> ShotPlan:
+    """The naive shot at ``target`` (the middle of the bird's tap range, the release point
+    nearest the angle); ``why`` says why this target."""
+    shot = naive_shot(aim.sling, target.point, bird=aim.bird, high=high, model=aim.model,
+                      nearest=True)
+    tap_note = f", tap at {shot.tap_percent} %" if shot.tap_percent else ""
+    reason = f"naive shot at {target.label()}: {why}; {shot.reason}{tap_note}"
+    return aim.plan(target, "naive", shot.release, reason, tap_ms=shot.tap_ms)
+
+
+def no_pig_plan(aim: Aim, scene: Scene, *, nearest: bool) -> ShotPlan:
+    """No pig seen: the naive shot at the largest structure, else a 45° shot at three quarters
+    of the screen's width (the ground, or the sling's foot)."""
+    boxes = structures(scene, aim.scale)
+    if boxes:
+        box = max(boxes, key=lambda b: b[2] * b[3])
+        target = structure_target(box, 0)
+        shot = naive_shot(aim.sling, target.point, bird=aim.bird, model=aim.model,
+                          nearest=nearest)
+        reason = f"no pigs seen: naive shot at the largest structure {box}"
+        return aim.plan(target, "naive", shot.release, reason, tap_ms=shot.tap_ms)
+    release = release_point(aim.sling, FALLBACK_ANGLE_DEG, nearest=nearest)
+    ground = scene.ground_y if scene.ground_y is not None else aim.sling[1] + aim.sling[3]
+    target = Target(0.75 * float(scene.width or 840), float(ground), 1.0, "structure", 0)
+    return aim.plan(target, "naive", release, "no pigs and no structures seen: 45° shot")

@@ -1,0 +1,91 @@
+"""Everything that shapes a round (:class:`PlayConfig`) and what a round gives back
+(:class:`RoundResult`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from agent.connection import Backoff
+from agent.records import ShotRecord
+
+
+@dataclass(frozen=True)
+class PlayConfig:
+    """Everything that shapes a round; times in seconds unless the name says ``_min``.
+
+    ``levels`` ``None`` = all the server's levels; ``order`` the level order ("gain" or
+    "naive", see :mod:`agent.levels`); ``time_limit_min`` our own cap on the round (the
+    server's limit from configure applies as well; ``None``/0 = none); ``plan_budget_s`` the
+    most the planner may think per shot (less when the level's time budget runs short);
+    ``deep_budget_s`` the deep think's budget (0: never); ``max_shots_per_attempt`` restarts a
+    level whose shots never end it; ``settle_*`` the polling after a shot (the scene is still
+    when two screenshots, ``settle_poll_s`` apart, differ by at most ``settle_diff`` grey
+    levels on average); ``region_check`` shortens drags whose release point the 2014 server
+    would silently refuse (x > 600 or y < 100); ``seed`` seeds the policy's random choices
+    (the naive strategy's, the exploration shots'); ``strict`` makes every resilience boundary
+    raise instead of falling back (tests: a swallowed bug fails them).
+    """
+
+    team_id: int = 28_888
+    levels: tuple[int, ...] | None = None
+    order: str = "gain"
+    max_attempts: int = 3
+    time_limit_min: float | None = None
+    time_margin_s: float = 5.0
+    plan_budget_s: float = 1.0
+    deep_budget_s: float = 5.0
+    min_plan_budget_s: float = 0.2
+    sling_retries: int = 2
+    max_shots_per_attempt: int = 12
+    max_drops_per_level: int = 3
+    max_errors: int = 5
+    settle_timeout_s: float = 25.0
+    settle_poll_s: float = 0.2
+    settle_diff: float = 0.5
+    load_timeout_s: float = 30.0
+    zoom_out_on_load: bool = True
+    region_check: bool = True
+    seed: int = 0
+    strict: bool = False
+    backoff: Backoff = field(default_factory=Backoff)
+
+    def __post_init__(self) -> None:
+        if self.max_attempts < 1:
+            raise ValueError(f"max_attempts must be >= 1, got {self.max_attempts}")
+        if self.plan_budget_s <= 0:
+            raise ValueError(f"plan_budget_s must be > 0, got {self.plan_budget_s}")
+        if self.time_limit_min is not None and self.time_limit_min < 0:
+            raise ValueError(f"time_limit_min must be >= 0, got {self.time_limit_min}")
+        if self.max_shots_per_attempt < 1:
+            raise ValueError(
+                f"max_shots_per_attempt must be >= 1, got {self.max_shots_per_attempt}"
+            )
+
+
+@dataclass
+class RoundResult:
+    """How the round went: per-level statistics, why it stopped, the exit code."""
+
+    levels: list[dict[str, Any]]
+    stop_reason: str
+    exit_code: int
+    decision_s: list[float]
+    seconds: float
+    records: list[ShotRecord]
+
+    @property
+    def levels_won(self) -> int:
+        return sum(1 for lv in self.levels if lv["won"])
+
+    @property
+    def total_score(self) -> int:
+        return sum(int(lv["score"]) for lv in self.levels)
+
+    def to_json(self) -> dict[str, Any]:
+        """The last line of ``cornershot play --json``."""
+        return {
+            "levels_won": self.levels_won,
+            "total_score": self.total_score,
+            "levels": self.levels,
+        }
