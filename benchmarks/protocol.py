@@ -5,20 +5,39 @@ For 1 and 4 concurrent clients, each client asks for ``--rounds`` screenshots of
 same bytes with a bare ``sendall`` / ``recv_into`` into a preallocated buffer; the protocol
 figure includes request encoding, dispatch, the backend call, reply encoding and decoding into
 a fresh numpy array. Reported: ms per screenshot (wall time / screenshots, all clients
-together), MB/s (10^6 bytes) and the ratio protocol / baseline (target ≤ 2).
+together), MB/s (10^6 bytes) and the ratio protocol / baseline (target ≤ 2). The in-process
+``LocalClient`` is timed in the same run for comparison.
+
+``--reliability`` instead reports how the server and client hold up (issue 14): connections
+at a file-descriptor limit and beyond ``--max-clients``, the log volume of 100 KB of junk,
+and how long the client takes to notice a time-up or a dead server after a reconnect.
+``--before DIR`` runs the same server-side probes against the ``protocol/`` package found in
+DIR (e.g. ``git archive HEAD protocol | tar -x -C DIR``), for a same-run before/after.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import socket
 import statistics
 import struct
+import subprocess
+import sys
+import tempfile
+import textwrap
 import threading
 import time
 from collections.abc import Callable
 
 import numpy as np
+
+from protocol.client import AgentClient
+from protocol.codec import encode_screenshot
+from protocol.local import LocalClient
+from protocol.server import GameServer
+from protocol.static import StaticBackend
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -30,6 +49,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--height", type=int, default=480)
     parser.add_argument("--markdown", action="store_true",
                         help="print the table as Markdown (for benchmarks/RESULTS.md)")
+    parser.add_argument("--reliability", action="store_true",
+                        help="report the reliability figures instead of throughput")
+    parser.add_argument("--before", metavar="DIR", default=None,
+                        help="with --reliability: also probe the protocol/ package in DIR")
 
 
 # ----------------------------------------------------------------------------- baseline
@@ -85,8 +108,6 @@ def _bare_client(port: int, n_bytes: int) -> Callable[[int], None]:
 
 # ----------------------------------------------------------------------------- protocol
 def _protocol_client(port: int) -> Callable[[int], None]:
-    from protocol.client import AgentClient
-
     client = AgentClient(port=port, timeout=30).connect()
 
     def rounds(n: int) -> None:
@@ -128,11 +149,23 @@ def _measure(make_client: Callable[[], Callable[[int], None]], n_clients: int,
     return elapsed
 
 
-def run(args: argparse.Namespace) -> int:
-    from protocol.codec import encode_screenshot
-    from protocol.server import GameServer
-    from protocol.static import StaticBackend
+def _local_ms(image: np.ndarray, rounds: int, repeats: int) -> float:
+    """ms per screenshot through ``LocalClient`` (no socket), median of ``repeats``."""
+    client = LocalClient(lambda: StaticBackend(image))
+    client.do_screenshot()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(rounds):
+            client.do_screenshot()
+        times.append(time.perf_counter() - t0)
+    client.close()
+    return 1e3 * statistics.median(times) / rounds
 
+
+def run(args: argparse.Namespace) -> int:
+    if args.reliability:
+        return run_reliability(args)
     w, h = args.width, args.height
     image = np.random.default_rng(0).integers(0, 256, (h, w, 3), dtype=np.uint8)
     payload = bytes(encode_screenshot(image))
@@ -173,7 +206,252 @@ def run(args: argparse.Namespace) -> int:
         for r in rows:
             print(f"{r[0]:>7} {r[1]:>9.3f} {r[2]:>10.0f} {r[3]:>9.3f} {r[4]:>11.0f} "
                   f"{r[5]:>5.2f}×")
+    local = _local_ms(image, args.rounds, args.repeats)
+    print(f"in process (LocalClient, no socket): {local:.3f} ms per screenshot")
     worst = max(r[5] for r in rows)
     print(f"target protocol/bare ≤ 2×: {'met' if worst <= 2.0 else 'NOT met'} "
           f"(worst {worst:.2f}×)")
+    return 0
+
+
+# ----------------------------------------------------------------------------- reliability
+SERVER_SCRIPT = textwrap.dedent("""
+    import json, logging, resource, sys
+    import numpy as np
+    from protocol.server import GameServer
+    from protocol.static import StaticBackend
+    cfg = json.loads(sys.argv[1])
+    logging.basicConfig(level=logging.INFO, stream=sys.stderr,
+                        format="%(levelname)s %(name)s: %(message)s")
+    if cfg.get("nofile"):
+        resource.setrlimit(resource.RLIMIT_NOFILE, (cfg["nofile"], cfg["nofile"]))
+    srv = GameServer(lambda: StaticBackend(np.zeros((8, 8, 3), np.uint8)), port=0,
+                     **cfg.get("server", {}))
+    print(srv.address[1], flush=True)
+    srv.serve_forever()
+""")
+
+CLIENT_SCRIPT = textwrap.dedent("""
+    import json, sys, time
+    from protocol.client import AgentClient
+    port, probe, timeout = int(sys.argv[1]), sys.argv[2], float(sys.argv[3])
+    c = AgentClient(port=port, timeout=timeout).connect()
+    t0 = time.monotonic()
+    try:
+        if probe == "configure":
+            out = c.configure(1)
+        elif probe == "state":
+            out = c.get_game_state().name
+        elif probe == "reconnect":
+            c.get_game_state(); c.close(); c.connect(); t0 = time.monotonic()
+            out = c.load_level(1)
+        elif probe == "stray":
+            c.shoot(188, 273, -725, 83, 0, 0); time.sleep(0.3)
+            out = c.get_game_state().name
+        elif probe == "screenshot":
+            out = list(c.do_screenshot().shape)
+        result = repr(out)
+    except Exception as exc:
+        result = type(exc).__name__
+    print(json.dumps({"s": time.monotonic() - t0, "result": result}))
+""")
+
+
+def _env(root: str | None) -> dict[str, str]:
+    """The child's environment; with ``root`` (also its working directory, so ``-c`` finds
+    that ``protocol/`` before the installed one) first on the path."""
+    env = dict(os.environ)
+    if root is not None:
+        env["PYTHONPATH"] = os.pathsep.join([root, env.get("PYTHONPATH", "")])
+    return env
+
+
+class _ServerProcess:
+    """``GameServer`` in a child process (its own descriptor limit; its log in a file)."""
+
+    def __init__(self, cfg: dict, root: str | None) -> None:
+        self.log_path = _tmp_log()
+        self.log = open(self.log_path, "w+b")  # noqa: SIM115 - closed in close()
+        self.proc = subprocess.Popen([sys.executable, "-c", SERVER_SCRIPT, json.dumps(cfg)],
+                                     stdout=subprocess.PIPE, stderr=self.log, text=True,
+                                     env=_env(root), cwd=root)
+        assert self.proc.stdout is not None
+        self.port = int(self.proc.stdout.readline())
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def log_size(self) -> tuple[int, int]:
+        """(bytes, lines) logged so far."""
+        self.log.flush()
+        self.log.seek(0)
+        data = self.log.read()
+        return len(data), data.count(b"\n")
+
+    def close(self) -> None:
+        self.proc.kill()
+        self.proc.wait(10)
+        self.log.close()
+        os.unlink(self.log_path)
+
+
+def _tmp_log() -> str:
+    fd, path = tempfile.mkstemp(prefix="cornershot-bench-", suffix=".log")
+    os.close(fd)
+    return path
+
+
+def _ask_state(port: int, n: int,
+               wait_s: float) -> tuple[list[socket.socket], dict[str, float]]:
+    """``n`` connections each asking getState: how many were served, closed, left hanging."""
+    socks: list[socket.socket] = []
+    counts: dict[str, float] = {"served": 0, "closed": 0, "hung": 0}
+    for _ in range(n):
+        try:
+            socks.append(socket.create_connection(("127.0.0.1", port), timeout=wait_s))
+        except OSError:
+            counts["closed"] += 1
+    for s in socks:
+        s.settimeout(wait_s)
+        try:
+            s.sendall(b"\x0c")
+            got = s.recv(1)
+        except TimeoutError:
+            counts["hung"] += 1
+            continue
+        except OSError:
+            got = b""
+        counts["served" if got else "closed"] += 1
+    return socks, counts
+
+
+def _fd_probe(root: str | None, server: dict, nofile: int, n: int) -> dict[str, object]:
+    srv = _ServerProcess({"nofile": nofile, "server": server}, root)
+    try:
+        t0 = time.monotonic()
+        socks, counts = _ask_state(srv.port, n, 5.0)
+        counts["answer_s"] = round(time.monotonic() - t0, 2)
+        for s in socks:
+            s.close()
+        time.sleep(0.5)
+        alive = srv.alive()
+        again = _ask_state(srv.port, 1, 5.0)[1]["served"] if alive else 0
+        return {**counts, "alive": alive, "served_after": again}
+    finally:
+        srv.close()
+
+
+def _junk_probe(root: str | None, n_bytes: int = 100_000) -> dict:
+    srv = _ServerProcess({}, root)
+    try:
+        before = srv.log_size()
+        with socket.create_connection(("127.0.0.1", srv.port), timeout=10) as s:
+            done = threading.Thread(target=_send_quietly, args=(s, b"\x63" * n_bytes))
+            done.start()
+            answered = 0
+            s.settimeout(3.0)
+            try:
+                while answered < n_bytes and (chunk := s.recv(65536)):
+                    answered += len(chunk)
+            except OSError:
+                pass
+            done.join(10)
+        time.sleep(0.3)
+        size, lines = srv.log_size()
+        return {"answered": answered, "log_bytes": size - before[0],
+                "log_lines": lines - before[1]}
+    finally:
+        srv.close()
+
+
+def _send_quietly(sock: socket.socket, data: bytes) -> None:
+    try:
+        sock.sendall(data)
+    except OSError:
+        pass
+
+
+def _client_probe(root: str | None, probe: str, replies: list[bytes], timeout: float) -> dict:
+    """Run the client of ``root`` against a scripted fake server; ``(seconds, outcome)``."""
+    listener = socket.create_server(("127.0.0.1", 0))
+    port = listener.getsockname()[1]
+    stop = threading.Event()
+
+    def serve() -> None:
+        for conn_replies in ([replies] if probe != "reconnect" else [[b"\x05"], []]):
+            try:
+                conn, _ = listener.accept()
+            except OSError:  # the probe is over (the listener closed)
+                return
+            conn.settimeout(1.0)
+            for reply in conn_replies:
+                try:
+                    conn.recv(64)
+                except TimeoutError:
+                    continue
+                conn.sendall(reply)
+            stop.wait(60)
+            conn.close()
+
+    threading.Thread(target=serve, daemon=True).start()
+    try:
+        out = subprocess.run([sys.executable, "-c", CLIENT_SCRIPT, str(port), probe,
+                              str(timeout)], capture_output=True, text=True, env=_env(root),
+                             cwd=root, timeout=timeout + 60)
+        data = json.loads(out.stdout.strip().splitlines()[-1])
+        return {"s": round(data["s"], 2), "result": data["result"]}
+    finally:
+        stop.set()
+        listener.close()
+
+
+#: (name, probe, replies the fake server gives, what a correct client does)
+CLIENT_PROBES: list[tuple[str, str, list[bytes], str]] = [
+    ("configure after the 2014 server's 0x02 time-up", "configure", [b"\x02"],
+     "ServerTerminated"),
+    ("getState 0x02 with the time-up probe answered 0x02", "state", [b"\x02", b"\x02"],
+     "ServerTerminated"),
+    ("loadLevel after a reconnect, never answered", "reconnect", [], "RequestTimeout"),
+    ("a stray byte right after a shot's reply, then getState LOST", "stray",
+     [b"\x01\x06", b"\x07"], "never 'WON'"),
+    ("screenshot header 8192×8192", "screenshot", [struct.pack("!ii", 8192, 8192)],
+     "ReplyMismatch"),
+]
+
+
+def run_reliability(args: argparse.Namespace) -> int:
+    roots: list[tuple[str, str | None]] = [("now", None)]
+    if args.before:
+        roots.insert(0, ("before", os.path.abspath(args.before)))
+    print(f"load: {os.getloadavg()[0]:.2f} (1-min average), {os.cpu_count()} cores")
+    rows: list[list[str]] = []
+    for label, server, nofile, n in (
+            ("128 fds, cap 64 (default)", {"backlog": 256, "max_clients": 64}, 128, 300),
+            ("128 fds, cap 1000 (no cap in reach)", {"backlog": 256, "max_clients": 1000},
+             128, 300)):
+        row = [f"{n} connections at {label}"]
+        for name, root in roots:
+            cfg = server if name == "now" else {"backlog": 256}
+            r = _fd_probe(root, cfg, nofile, n)
+            row.append(f"{r['served']} served, {r['closed']} closed or refused, {r['hung']} hung in"
+                       f" {r['answer_s']} s; alive {r['alive']}; served after:"
+                       f" {r['served_after']}")
+        rows.append(row)
+    row = ["100 KB of unknown bytes at INFO"]
+    for _, root in roots:
+        r = _junk_probe(root)
+        row.append(f"{r['answered']} ERR bytes, {r['log_lines']} log lines,"
+                   f" {r['log_bytes']} log bytes")
+    rows.append(row)
+    for title, probe, replies, want in CLIENT_PROBES:
+        row = [f"{title} (timeout 30 s; correct: {want})"]
+        for _, root in roots:
+            r = _client_probe(root, probe, replies, 30.0)
+            row.append(f"{r['result']} after {r['s']} s")
+        rows.append(row)
+    heads = [name for name, _ in roots]
+    print("| probe | " + " | ".join(heads) + " |")
+    print("|---|" + "---|" * len(heads))
+    for row in rows:
+        print("| " + " | ".join(row) + " |")
     return 0

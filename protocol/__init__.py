@@ -1,7 +1,9 @@
-"""The AIBirds TCP protocol: message codec, client, server and backends.
+"""The AIBirds TCP protocol: message table, codec, clients, server and backends.
 
-The error hierarchy and the game states are importable from here; so are the client and
-the server (loaded on first use, so that importing ``protocol`` stays cheap).
+Read in this order: :mod:`protocol.messages` (the table), :mod:`protocol.codec` (bytes ↔
+values), :mod:`protocol.backend` (the game interface), :mod:`protocol.session` (one game
+behind the protocol), :mod:`protocol.server` and :mod:`protocol.client` (the two ends of the
+socket), :mod:`protocol.local` (the in-process client).
 
 >>> from protocol import ProtocolError, ServerTerminated
 >>> issubclass(ServerTerminated, ProtocolError)
@@ -10,29 +12,27 @@ True
 
 from __future__ import annotations
 
-from typing import Any
-
-from protocol.errors import ConnectionLost, ProtocolError, RequestTimeout, ServerTerminated
+from protocol.client import AgentClient, GameClient
+from protocol.errors import (
+    ConnectionLost,
+    ProtocolError,
+    ReplyMismatch,
+    RequestTimeout,
+    ServerTerminated,
+)
 from protocol.gamestate import GameState
+from protocol.local import LocalClient
+from protocol.server import GameServer
 
 __all__ = [
     "AgentClient",
     "ConnectionLost",
+    "GameClient",
     "GameServer",
     "GameState",
+    "LocalClient",
     "ProtocolError",
+    "ReplyMismatch",
     "RequestTimeout",
     "ServerTerminated",
 ]
-
-
-def __getattr__(name: str) -> Any:
-    if name == "AgentClient":
-        from protocol.client import AgentClient
-
-        return AgentClient
-    if name == "GameServer":
-        from protocol.server import GameServer
-
-        return GameServer
-    raise AttributeError(f"module 'protocol' has no attribute {name!r}")

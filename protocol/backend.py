@@ -1,8 +1,9 @@
 """The game behind a protocol server: the small interface every backend implements.
 
-The server (``protocol/server.py``) decodes requests and calls one backend method per request;
-the backend never sees bytes. One backend instance serves one connection (the server calls a
-factory per client), like one game instance per competing agent.
+A session (``protocol/session.py``, run by the server per connection and by ``LocalClient``)
+decodes requests and calls one backend method per request; the backend never sees bytes. One
+backend instance serves one connection (the server calls a factory per client, at its first
+request), like one game instance per competing agent.
 
 Coordinates are screen pixels of the backend's screenshots, y down.
 """
@@ -10,11 +11,14 @@ Coordinates are screen pixels of the backend's screenshots, y down.
 from __future__ import annotations
 
 import abc
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from protocol.codec import NewSetInfo
 from protocol.gamestate import GameState
+from protocol.messages import MAX_SIMULATION_SPEED
 
 
 @dataclass(frozen=True)
@@ -53,7 +57,8 @@ class Shot:
 
 
 class GameBackend(abc.ABC):
-    """What a protocol server needs from a game. Methods not overridden answer ERR.
+    """What a protocol server needs from a game: six abstract methods; the others have the
+    defaults documented on each (a ``NotImplementedError`` becomes the refusal reply).
 
     Every method returns promptly except :meth:`shoot` with ``fast=False`` (a *safe* shot),
     which returns once the scene has settled, as the real server does.
@@ -92,7 +97,19 @@ class GameBackend(abc.ABC):
         return True
 
     def set_simulation_speed(self, speed: int) -> bool:
-        return 0 <= speed <= 50
+        """Accept a simulation speed 0-100 (Science Birds documents 0-50, Phy-Q sends 100)."""
+        return 0 <= speed <= MAX_SIMULATION_SPEED
+
+    def focus_point(self) -> tuple[int, int] | None:
+        """The sling's focus point in screen px (y down), for the 4-int polar shot (32/42)
+        that gives only r and θ; ``None`` when this game does not say (the shot is refused)."""
+        return None
+
+    def shoot_and_record_ground_truth(self, shot: Shot, frequency: int) -> list[str]:
+        """SAIL-ON's 38: a safe shot, with the ground truth (JSON text) every ``frequency``
+        frames of the flight. This default records one frame, once the scene has settled;
+        nothing when the shot is refused."""
+        return [self.ground_truth(False)] if self.shoot(shot, fast=False) else []
 
     # --- levels ----------------------------------------------------------------------
     @abc.abstractmethod
@@ -127,6 +144,26 @@ class GameBackend(abc.ABC):
 
     def current_level_score(self) -> int:
         return 0
+
+    # --- SAIL-ON novelty evaluation (66-69): accepted and ignored by default ----------
+    def ready_for_new_set(self, mode: int) -> NewSetInfo:
+        """The readyForNewSet (68) reply: no time or interaction limit, this game's levels,
+        unlimited attempts, the configure ``mode``, no novelty information."""
+        return NewSetInfo(0, 0, self.number_of_levels(), 0, mode, 0, 0)
+
+    def novelty_info(self) -> int:
+        """getNoveltyInfo (69): 0, no novelty announced."""
+        return 0
+
+    def report_novelty_likelihood(self, likelihood: float, non_likelihood: float,
+                                  object_ids: Sequence[int], level: int,
+                                  description: str) -> bool:
+        """reportNoveltyLikelihood (66): accepted."""
+        return True
+
+    def report_novelty_description(self, text: str) -> bool:
+        """reportNoveltyDescription (67): accepted."""
+        return True
 
     def close(self) -> None:  # noqa: B027 - optional hook, not abstract
         """Release resources when the connection ends."""

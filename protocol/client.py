@@ -1,18 +1,30 @@
-"""``AgentClient``: the agent's side of the AIBirds protocol, with the organisers' method names.
+"""Clients of the AIBirds protocol, with the organisers' method names.
 
-Each call writes its request in one ``sendall``, reads the reply with exact-length
-``recv_into`` into a preallocated buffer (a screenshot lands straight in its numpy array),
-and is bounded by ``timeout`` seconds in total. Failures raise the errors of
-:mod:`protocol.errors`:
+:class:`GameClient` holds every request method over one ``_call`` (encode the request,
+exchange it, decode and validate the reply with :func:`protocol.codec.read_reply`). Two
+clients implement the exchange:
+
+- :class:`AgentClient` (here) over TCP, against real servers and :class:`GameServer`;
+- :class:`protocol.local.LocalClient` in process, over a :class:`GameBackend`, no socket.
+
+:class:`AgentClient` writes each request in one ``sendall`` and reads the reply with
+exact-length ``recv_into`` into a preallocated buffer (a screenshot lands straight in its
+numpy array). Each call is bounded in time: ``timeout`` seconds in general, the shorter
+``configure_timeout`` for configure and ``reconnect_timeout`` after a re-connection, until a
+reply comes (a server that accepts a reconnect but never answers costs seconds, not minutes).
+Failures raise the errors of :mod:`protocol.errors`:
 
 - :class:`~protocol.errors.ServerTerminated` — the termination byte (time is up);
 - :class:`~protocol.errors.ConnectionLost` — refused, EOF or reset;
 - :class:`~protocol.errors.RequestTimeout` — no complete reply in time;
-- :class:`~protocol.errors.ProtocolError` — an implausible reply.
+- :class:`~protocol.errors.ReplyMismatch` — a reply no game sends, or bytes beyond it: the
+  stream is out of step and the value is not returned;
+- :class:`~protocol.errors.ProtocolError` — anything else implausible.
 
 After any of these the connection is closed (the byte stream can no longer be trusted);
-``connect()`` opens a new one. Calls from several threads are serialised by a lock (the
-protocol allows one request at a time).
+``connect()`` opens a new one. Bytes a server sends unasked between two requests are read
+and dropped before the next request (logged, counted in :attr:`AgentClient.stray_bytes`).
+Calls from several threads are serialised (the protocol allows one request at a time).
 
 Screenshots are (H, W, 3) uint8 RGB arrays, top row first; shots are in screen pixels
 (y down). Usage::
@@ -27,6 +39,8 @@ Screenshots are (H, W, 3) uint8 RGB arrays, top row first; shots are in screen p
 from __future__ import annotations
 
 import json
+import logging
+import math
 import socket
 import threading
 import time
@@ -37,17 +51,35 @@ import numpy as np
 
 from protocol import codec
 from protocol.codec import (
+    MAX_PIXELS,
     AbsoluteShotRequest,
     Command,
     Configure,
+    GamePolarShotRequest,
+    GroundTruthShot,
     LoadLevel,
+    NewSetInfo,
+    NoveltyDescription,
+    NoveltyLikelihood,
     SetSimulationSpeed,
     ShootSequence,
     ShotRequest,
 )
-from protocol.errors import ConnectionLost, ProtocolError, RequestTimeout, ServerTerminated
+from protocol.errors import (
+    ConnectionLost,
+    ProtocolError,
+    ReplyMismatch,
+    RequestTimeout,
+    ServerTerminated,
+)
 from protocol.gamestate import GameState
 from protocol.messages import DEFAULT_LEVELS, MID, Dialect, PlayingMode, describe
+from protocol.sockets import drain, has_data
+
+log = logging.getLogger(__name__)
+
+#: How long a stream must be quiet before a drain of stray bytes counts as done, seconds.
+QUIET_S = 0.05
 
 
 def _int(value: Any) -> int:
@@ -55,168 +87,76 @@ def _int(value: Any) -> int:
     return int(round(value)) if isinstance(value, float | np.floating) else int(value)
 
 
-class _SocketReader:
-    """Exact-length reads from a socket against one deadline (a :class:`codec.Reader`)."""
+def check_seconds(name: str, value: Any) -> float:
+    """``value`` as a finite number of seconds > 0, else a ``ValueError`` naming it.
 
-    def __init__(self, sock: socket.socket, deadline: float, timeout: float, what: str) -> None:
-        self._sock = sock
-        self._deadline = deadline
-        self._timeout = timeout
-        self._what = what
-        self.received = 0
-
-    def read(self, n: int) -> bytes:
-        buf = bytearray(n)
-        self.readinto(memoryview(buf))
-        return bytes(buf)
-
-    def readinto(self, view: memoryview) -> None:
-        n = len(view)
-        off = 0
-        sock = self._sock
-        while off < n:
-            left = self._deadline - time.monotonic()
-            if left <= 0:
-                self._timed_out(off, n)
-            sock.settimeout(left)
-            try:
-                k = sock.recv_into(view[off:])
-            except TimeoutError:
-                self._timed_out(off, n)
-            except OSError as exc:
-                raise ConnectionLost(
-                    f"connection lost during the reply to {self._what} after"
-                    f" {self.received + off} bytes: {exc}"
-                ) from exc
-            if k == 0:
-                raise ConnectionLost(
-                    f"server closed the connection during the reply to {self._what}:"
-                    f" expected {n - off} more bytes after {self.received + off}, got EOF"
-                )
-            off += k
-        self.received += n
-
-    def _timed_out(self, off: int, n: int) -> NoReturn:
-        raise RequestTimeout(
-            f"no complete reply to {self._what} within {self._timeout:g} s: expected"
-            f" {n - off} more bytes after {self.received + off}, got none in time"
-        )
+    >>> check_seconds("timeout", 2)
+    2.0
+    """
+    try:
+        seconds = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number of seconds > 0, got {value!r}") from None
+    if not (math.isfinite(seconds) and seconds > 0):
+        raise ValueError(f"{name} must be a finite number of seconds > 0, got {value!r}")
+    return seconds
 
 
-class AgentClient:
-    """A connection to an AIBirds / Science Birds server (``dialect`` "aibirds" or
-    "sciencebirds", see :mod:`protocol.messages`).
+def _dialect(dialect: str | Dialect) -> Dialect:
+    try:
+        return Dialect(dialect)
+    except ValueError:
+        raise ValueError(
+            f"dialect must be 'aibirds' or 'sciencebirds', got {dialect!r}"
+        ) from None
 
-    ``timeout`` bounds every call, in seconds: safe shots take ~15 s and loadLevel ≥ 5 s on
-    the real servers, so keep it well above that.
+
+class GameClient:
+    """Every AIBirds / Science Birds / SAIL-ON request, over :meth:`_call` (see the module).
+
+    ``dialect`` is "aibirds" or "sciencebirds" (:mod:`protocol.messages`); ``max_pixels``
+    caps a screenshot reply (:data:`protocol.codec.MAX_PIXELS`).
     """
 
-    def __init__(self, host: str = "127.0.0.1", port: int = 2004, timeout: float = 30.0,
-                 dialect: str = "aibirds") -> None:
-        if not timeout > 0:
-            raise ValueError(f"timeout must be > 0 s, got {timeout!r}")
-        self.host = host
-        self.port = port
-        self.timeout = float(timeout)
-        try:
-            self.dialect = Dialect(dialect)
-        except ValueError:
-            raise ValueError(
-                f"dialect must be 'aibirds' or 'sciencebirds', got {dialect!r}"
-            ) from None
+    def __init__(self, dialect: str | Dialect = "aibirds", *,
+                 max_pixels: int = MAX_PIXELS) -> None:
+        self.dialect = _dialect(dialect)
+        if not isinstance(max_pixels, int) or max_pixels < 1:
+            raise ValueError(f"max_pixels must be a positive int, got {max_pixels!r}")
+        self.max_pixels = max_pixels
         #: From the last configure reply (``None`` before): sizes aibirds score replies.
         self.round: int | None = None
         self.time_limit: int | None = None
         self.n_levels: int | None = None
         #: Set once the server sent its termination byte.
         self.terminated = False
-        self._sock: socket.socket | None = None
         self._lock = threading.Lock()
 
-    # ----------------------------------------------------------------------- connection
-    @property
-    def connected(self) -> bool:
-        return self._sock is not None
+    def _call(self, request: codec.Request, **read_args: Any) -> Any:
+        """Send ``request`` and return its decoded reply (:func:`codec.read_reply`)."""
+        raise NotImplementedError
 
-    def connect(self) -> AgentClient:
-        """Open the connection (closing any previous one); returns ``self``."""
-        self.close()
-        try:
-            sock = socket.create_connection((self.host, self.port), timeout=self.timeout)
-        except TimeoutError as exc:
-            raise RequestTimeout(
-                f"could not connect to {self.host}:{self.port} within {self.timeout:g} s"
-            ) from exc
-        except OSError as exc:
-            raise ConnectionLost(
-                f"could not connect to {self.host}:{self.port}: {exc.strerror or exc}"
-            ) from exc
-        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        self._sock = sock
-        self.terminated = False
+    def _ok(self, request: codec.Request) -> bool:
+        return bool(self._call(request))
+
+    def connect(self) -> GameClient:
         return self
 
     def close(self) -> None:
         """Close the connection (idempotent)."""
-        sock, self._sock = self._sock, None
-        if sock is not None:
-            try:
-                sock.close()
-            except OSError:
-                pass
 
     # the organisers' names
-    connect_to_server = connect
-    disconnect_from_server = close
+    def connect_to_server(self) -> GameClient:
+        return self.connect()
 
-    def __enter__(self) -> AgentClient:
-        if self._sock is None:
-            self.connect()
-        return self
+    def disconnect_from_server(self) -> None:
+        self.close()
+
+    def __enter__(self) -> GameClient:
+        return self.connect()
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-    def __repr__(self) -> str:
-        state = "connected" if self.connected else "closed"
-        return f"AgentClient({self.host!r}, {self.port}, dialect={self.dialect.value!r}, {state})"
-
-    # ----------------------------------------------------------------------- the wire
-    def _call(self, request: codec.Request, **read_args: Any) -> Any:
-        mid = codec.request_mid(request)
-        what = describe(mid)
-        data = codec.encode_request(request, self.dialect)
-        with self._lock:
-            sock = self._sock
-            if sock is None:
-                if self.terminated:
-                    raise ServerTerminated(f"cannot send {what}: the server ended the round")
-                raise ConnectionLost(f"cannot send {what}: not connected (call connect())")
-            deadline = time.monotonic() + self.timeout
-            try:
-                sock.settimeout(self.timeout)
-                sock.sendall(data)
-            except TimeoutError as exc:
-                self.close()
-                raise RequestTimeout(
-                    f"could not send {what} within {self.timeout:g} s"
-                ) from exc
-            except OSError as exc:
-                self.close()
-                raise ConnectionLost(f"connection lost while sending {what}: {exc}") from exc
-            reader = _SocketReader(sock, deadline, self.timeout, what)
-            try:
-                return codec.read_reply(mid, reader, self.dialect, **read_args)
-            except ServerTerminated:
-                self.terminated = True
-                self.close()
-                raise
-            except BaseException:  # ProtocolError, or interrupted mid-reply
-                self.close()  # the stream is out of step now
-                raise
-
-    def _ok(self, request: codec.Request) -> bool:
-        return bool(self._call(request))
 
     # ----------------------------------------------------------------------- session
     def configure(self, team_id: int, mode: int = PlayingMode.TRAINING) -> tuple[int, int, int]:
@@ -231,7 +171,7 @@ class AgentClient:
         return (round_, limit, levels)
 
     def set_game_simulation_speed(self, speed: int) -> bool:
-        """Science Birds simulation speed, 0-50 (allowed at any time)."""
+        """Science Birds simulation speed (0-50 documented; this server accepts up to 100)."""
         return self._ok(SetSimulationSpeed(_int(speed)))
 
     # ----------------------------------------------------------------------- observation
@@ -246,7 +186,19 @@ class AgentClient:
         return image
 
     def get_game_state(self) -> GameState:
-        return self._call(Command(MID.GET_STATE))
+        """The game state. In ``aibirds`` a 0x02 (EPISODE_MENU) may be the 2014 server's
+        termination byte: a getMyScore probe tells them apart (that server then answers
+        one lone 0x02 again) and raises :class:`ServerTerminated` for a time-up."""
+        state = self._call(Command(MID.GET_STATE))
+        if state is GameState.EPISODE_MENU and not self.dialect.is_science_birds:
+            try:
+                self._scores(MID.GET_MY_SCORE)
+            except ServerTerminated as exc:
+                raise ServerTerminated(
+                    "getState (12) answered 0x02 and a getMyScore (23) probe got a lone"
+                    f" termination byte: time is up ({exc})", exc.byte,
+                ) from exc
+        return state
 
     def get_current_level(self) -> int:
         """The level being played, 1-based."""
@@ -275,8 +227,11 @@ class AgentClient:
         """The score shown now (valid in PLAYING, WON, LOST)."""
         return self._call(Command(MID.GET_CURRENT_LEVEL_SCORE))
 
-    get_all_level_scores = get_my_score
-    get_current_score = get_current_level_score
+    def get_all_level_scores(self) -> list[int]:
+        return self.get_my_score()
+
+    def get_current_score(self) -> int:
+        return self.get_current_level_score()
 
     @staticmethod
     def _parse_ground_truth(text: str) -> Any:
@@ -339,6 +294,12 @@ class AgentClient:
         mid = MID.CFAST_SHOOT if fast else MID.CSHOOT
         return self._ok(AbsoluteShotRequest(mid, _int(x), _int(y), _int(t1), _int(t2)))
 
+    def shoot_polar(self, r: int, theta_100: int, t1: int = 0, t2: int = 0,
+                    fast: bool = False) -> bool:
+        """The 4-int pshoot (32/42): r (px) and θ×100 from the game's own focus point."""
+        mid = MID.PFAST_SHOOT if fast else MID.PSHOOT
+        return self._ok(GamePolarShotRequest(mid, _int(r), _int(theta_100), _int(t1), _int(t2)))
+
     def shoot_sequence(self, shots: Sequence[Any], fast: bool = False,
                        polar: bool = False) -> list[bool]:
         """Up to 16 shots in one request (33, or 43 when ``fast``): ``Shot`` objects with a
@@ -347,6 +308,13 @@ class AgentClient:
         requests = codec.shot_requests(shots, polar=polar)
         mid = MID.SHOOT_SEQ_FAST if fast else MID.SHOOT_SEQ
         return self._call(ShootSequence(mid, requests), n_shots=len(requests))
+
+    def shoot_and_record_ground_truth(self, x: int, y: int, t1: int, t2: int,
+                                      frequency: int = 1) -> list[Any]:
+        """SAIL-ON's 38: a safe 4-int absolute shot; the parsed ground truths recorded every
+        ``frequency`` frames of its flight (a list of JSON lists)."""
+        request = GroundTruthShot(_int(x), _int(y), _int(t1), _int(t2), _int(frequency))
+        return [self._parse_ground_truth(t) for t in self._call(request)]
 
     def fully_zoom_out(self) -> bool:
         return self._ok(Command(MID.FULLY_ZOOM_OUT))
@@ -368,3 +336,220 @@ class AgentClient:
     def load_next_available_level(self) -> int:
         """Science Birds: load the next level; returns its 1-based number."""
         return self._call(Command(MID.LOAD_NEXT_AVAILABLE_LEVEL))
+
+    # ----------------------------------------------------------------------- SAIL-ON novelty
+    def ready_for_new_set(self) -> NewSetInfo:
+        """readyForNewSet (68): the 7 fields of the organisers' ``IIIIBBB`` reply."""
+        return self._call(Command(MID.READY_FOR_NEW_SET))
+
+    def get_novelty_info(self) -> int:
+        """getNoveltyInfo (69): a signed int (negative values are data, not time-up)."""
+        return self._call(Command(MID.GET_NOVELTY_INFO))
+
+    def report_novelty_likelihood(self, likelihood: float, non_likelihood: float,
+                                  object_ids: Sequence[int] = (), level: int = 0,
+                                  description: str = "") -> bool:
+        """reportNoveltyLikelihood (66)."""
+        return self._ok(NoveltyLikelihood(float(likelihood), float(non_likelihood),
+                                          tuple(_int(i) for i in object_ids), _int(level),
+                                          description))
+
+    def report_novelty_description(self, text: str) -> bool:
+        """reportNoveltyDescription (67)."""
+        return self._ok(NoveltyDescription(text))
+
+
+class _SocketReader:
+    """Exact-length reads from a socket against one deadline (a :class:`codec.Reader`)."""
+
+    def __init__(self, sock: socket.socket, deadline: float, timeout: float, what: str) -> None:
+        self._sock = sock
+        self._deadline = deadline
+        self._timeout = timeout
+        self._what = what
+        self.received = 0
+
+    def read(self, n: int) -> bytes:
+        buf = bytearray(n)
+        self.readinto(memoryview(buf))
+        return bytes(buf)
+
+    def readinto(self, view: memoryview) -> None:
+        n = len(view)
+        off = 0
+        sock = self._sock
+        while off < n:
+            left = self._deadline - time.monotonic()
+            if left <= 0:
+                self._timed_out(off, n)
+            sock.settimeout(left)
+            try:
+                k = sock.recv_into(view[off:])
+            except TimeoutError:
+                self._timed_out(off, n)
+            except OSError as exc:
+                raise ConnectionLost(
+                    f"connection lost during the reply to {self._what} after"
+                    f" {self.received + off} bytes: {exc}"
+                ) from exc
+            if k == 0:
+                raise ConnectionLost(
+                    f"server closed the connection during the reply to {self._what}:"
+                    f" expected {n - off} more bytes after {self.received + off}, got EOF"
+                )
+            off += k
+        self.received += n
+
+    def more(self, timeout: float) -> bool:
+        return has_data(self._sock, min(timeout, self._deadline - time.monotonic()))
+
+    def _timed_out(self, off: int, n: int) -> NoReturn:
+        raise RequestTimeout(
+            f"no complete reply to {self._what} within {self._timeout:g} s: expected"
+            f" {n - off} more bytes after {self.received + off}, got none in time"
+        )
+
+
+class AgentClient(GameClient):
+    """A TCP connection to an AIBirds / Science Birds server (see the module docstring).
+
+    ``timeout`` bounds every call, in seconds: safe shots take ~15 s and loadLevel ≥ 5 s on
+    the real servers, so keep it well above that. ``configure_timeout`` bounds connecting
+    and configure (the servers answer at once), ``reconnect_timeout`` every call after a
+    re-connection until one reply has come; both are capped by ``timeout``.
+    """
+
+    def __init__(self, host: str = "127.0.0.1", port: int = 2004, timeout: float = 30.0,
+                 dialect: str = "aibirds", *, configure_timeout: float = 10.0,
+                 reconnect_timeout: float = 15.0, max_pixels: int = MAX_PIXELS) -> None:
+        super().__init__(dialect, max_pixels=max_pixels)
+        self.host = host
+        self.port = port
+        self.timeout = check_seconds("timeout", timeout)
+        self.configure_timeout = min(self.timeout,
+                                     check_seconds("configure_timeout", configure_timeout))
+        self.reconnect_timeout = min(self.timeout,
+                                     check_seconds("reconnect_timeout", reconnect_timeout))
+        #: Bytes the server sent beyond its replies (dropped before the next request).
+        self.stray_bytes = 0
+        #: True from a re-connection until its first reply (other than configure's) came.
+        self.reconnected = False
+        self._connections = 0
+        self._sock: socket.socket | None = None
+
+    # ----------------------------------------------------------------------- connection
+    @property
+    def connected(self) -> bool:
+        return self._sock is not None
+
+    def connect(self) -> AgentClient:
+        """Open the connection (closing any previous one); returns ``self``."""
+        self.close()
+        wait = self.configure_timeout
+        try:
+            sock = socket.create_connection((self.host, self.port), timeout=wait)
+        except TimeoutError as exc:
+            raise RequestTimeout(
+                f"could not connect to {self.host}:{self.port} within {wait:g} s"
+            ) from exc
+        except OSError as exc:
+            raise ConnectionLost(
+                f"could not connect to {self.host}:{self.port}: {exc.strerror or exc}"
+            ) from exc
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self._sock = sock
+        self.terminated = False
+        self.reconnected = self._connections > 0
+        self._connections += 1
+        return self
+
+    def close(self) -> None:
+        """Close the connection (idempotent)."""
+        sock, self._sock = self._sock, None
+        if sock is not None:
+            try:
+                sock.close()
+            except OSError:
+                pass
+
+    def __enter__(self) -> AgentClient:
+        if self._sock is None:
+            self.connect()
+        return self
+
+    def __repr__(self) -> str:
+        state = "connected" if self.connected else "closed"
+        return f"AgentClient({self.host!r}, {self.port}, dialect={self.dialect.value!r}, {state})"
+
+    # ----------------------------------------------------------------------- the wire
+    def _wait_for(self, mid: MID) -> float:
+        if mid is MID.CONFIGURE:
+            return self.configure_timeout
+        return self.reconnect_timeout if self.reconnected else self.timeout
+
+    def _drop_stray(self, sock: socket.socket, what: str) -> None:
+        """Bytes waiting before a request are not the reply to it: drop them (logged)."""
+        if not has_data(sock, 0.0):
+            return
+        head, n, eof = drain(sock, QUIET_S)
+        self.stray_bytes += n
+        log.warning("dropped %d byte(s) the server sent unasked before %s (%s…): its last"
+                    " reply was longer than the protocol's", n, what, head.hex())
+        if eof:
+            self.close()
+            raise ConnectionLost(f"server closed the connection before {what}")
+
+    def _check_end(self, sock: socket.socket, mid: MID, what: str) -> None:
+        """Bytes right behind a complete reply mean the stream is out of step."""
+        if not has_data(sock, 0.0):
+            return
+        head, n, _ = drain(sock, QUIET_S)
+        self.stray_bytes += n
+        if mid is MID.CONFIGURE:  # some servers send the configure reply as 4 bytes
+            log.info("dropped %d byte(s) after the configure reply (%s)", n, head.hex())
+            return
+        raise ReplyMismatch(
+            f"{what} reply: {n} more byte(s) came right after it ({head.hex()}…): the stream"
+            " is out of step, so the reply is not used"
+        )
+
+    def _send(self, sock: socket.socket, data: bytes, what: str, wait: float) -> None:
+        try:
+            sock.settimeout(wait)
+            sock.sendall(data)
+        except TimeoutError as exc:
+            self.close()
+            raise RequestTimeout(f"could not send {what} within {wait:g} s") from exc
+        except OSError as exc:
+            self.close()
+            raise ConnectionLost(f"connection lost while sending {what}: {exc}") from exc
+
+    def _call(self, request: codec.Request, **read_args: Any) -> Any:
+        mid = codec.request_mid(request)
+        what = describe(mid)
+        data = codec.encode_request(request, self.dialect)
+        with self._lock:
+            sock = self._sock
+            if sock is None:
+                if self.terminated:
+                    raise ServerTerminated(f"cannot send {what}: the server ended the round")
+                raise ConnectionLost(f"cannot send {what}: not connected (call connect())")
+            self._drop_stray(sock, what)
+            wait = self._wait_for(mid)
+            deadline = time.monotonic() + wait
+            self._send(sock, data, what, wait)
+            reader = _SocketReader(sock, deadline, wait, what)
+            try:
+                value = codec.read_reply(mid, reader, self.dialect, max_pixels=self.max_pixels,
+                                         **read_args)
+                self._check_end(sock, mid, what)
+            except ServerTerminated:
+                self.terminated = True
+                self.close()
+                raise
+            except BaseException:  # ProtocolError, or interrupted mid-reply
+                self.close()  # the stream is out of step now
+                raise
+            if mid is not MID.CONFIGURE:
+                self.reconnected = False
+            return value

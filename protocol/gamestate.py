@@ -8,8 +8,11 @@ import enum
 class GameState(enum.IntEnum):
     """What the game shows; the value is the byte the server sends.
 
-    >>> GameState(5).name
-    'PLAYING'
+    0-7 are the original AIBirds states; 8-13 are the SAIL-ON / Science Birds additions
+    (named as in the organisers' Python client), sent only by Science Birds servers.
+
+    >>> GameState(5).name, GameState(13).name
+    ('PLAYING', 'EVALUATION_TERMINATED')
     """
 
     UNKNOWN = 0
@@ -20,3 +23,14 @@ class GameState(enum.IntEnum):
     PLAYING = 5
     WON = 6
     LOST = 7
+    NEWTESTSET = 8
+    NEWTRAININGSET = 9
+    RESUMETRAINING = 10
+    NEWTRIAL = 11
+    REQUESTNOVELTYLIKELIHOOD = 12
+    EVALUATION_TERMINATED = 13
+
+
+#: The highest state byte of each server family: a higher byte is a stream out of step.
+MAX_STATE_AIBIRDS = GameState.LOST
+MAX_STATE_SCIENCEBIRDS = GameState.EVALUATION_TERMINATED

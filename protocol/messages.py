@@ -15,10 +15,14 @@ getCurrentLevel (14) reply    1 byte                      i32
 getMyScore (23) reply         n_levels × i32              ``[i32 n][n × i32]``
 getBestScores (13) reply      n_levels × i32              ``[i32 n][n × i32]``
 cshoot (31/41) request        6 × i32 (relative)          6 × i32, or 4 × i32 absolute
+pshoot (32/42) request        6 × i32                     6 × i32, or 4 × i32 (r, θ×100, t1,
+                                                          t2 from the game's focus point)
+getState (12) reply           0-7                         0-13 (SAIL-ON adds 8-13)
 ============================  =========================  ================================
 
-The Science Birds additions (2, 15, 53, 61–65) have one layout and are understood in both
-dialects.
+The Science Birds and SAIL-ON additions (2, 15, 38, 53, 61–69) have one layout and are
+understood in both dialects. 66 and 67 carry variable-length bodies (counts and lengths
+inside them, see :func:`protocol.codec.body_needed`).
 
 >>> MID.DO_SCREENSHOT, int(MID.CSHOOT)
 (<MID.DO_SCREENSHOT: 11>, 31)
@@ -44,6 +48,8 @@ ERR = 0
 MAX_SEQUENCE = 16
 #: The level count the original ABServer assumes (its score replies are 21 × i32).
 DEFAULT_LEVELS = 21
+#: Highest simulation speed (MID 2) accepted: Science Birds documents 0-50, Phy-Q sends 100.
+MAX_SIMULATION_SPEED = 100
 
 
 class Dialect(enum.StrEnum):
@@ -81,6 +87,7 @@ class MID(enum.IntEnum):
     FULLY_ZOOM_OUT = 34
     FULLY_ZOOM_IN = 35
     CLICK_IN_CENTRE = 36
+    SHOOT_AND_RECORD_GROUND_TRUTH = 38
     CFAST_SHOOT = 41
     PFAST_SHOOT = 42
     SHOOT_SEQ_FAST = 43
@@ -92,6 +99,10 @@ class MID(enum.IntEnum):
     GET_NOISY_GROUND_TRUTH_WITH_SCREENSHOT = 63
     GET_NOISY_GROUND_TRUTH_WITHOUT_SCREENSHOT = 64
     GET_CURRENT_LEVEL_SCORE = 65
+    REPORT_NOVELTY_LIKELIHOOD = 66
+    REPORT_NOVELTY_DESCRIPTION = 67
+    READY_FOR_NEW_SET = 68
+    GET_NOVELTY_INFO = 69
 
 
 #: The organisers' name for the same table.
@@ -111,6 +122,8 @@ class Reply(enum.StrEnum):
     SEQUENCE = "sequence"  #: n bytes of 1/0, one per shot of the request
     GROUND_TRUTH = "ground_truth"  #: [i32 len][JSON text]
     GROUND_TRUTH_SCREENSHOT = "ground_truth_screenshot"  #: ground truth then a screenshot
+    GROUND_TRUTH_BATCH = "ground_truth_batch"  #: [i32 n] then n × [i32 len][JSON text]
+    NEW_SET = "new_set"  #: 19 bytes: 4 × i32 then 3 × u8 (readyForNewSet, see NewSetInfo)
 
 
 @dataclass(frozen=True)
@@ -137,6 +150,8 @@ _TABLE: tuple[MessageSpec, ...] = (
     MessageSpec(MID.FULLY_ZOOM_OUT, "fullyZoomOut", Reply.OK),
     MessageSpec(MID.FULLY_ZOOM_IN, "fullyZoomIn", Reply.OK),
     MessageSpec(MID.CLICK_IN_CENTRE, "clickInCentre", Reply.OK),
+    MessageSpec(MID.SHOOT_AND_RECORD_GROUND_TRUTH, "shootAndRecordGroundTruth",
+                Reply.GROUND_TRUTH_BATCH),
     MessageSpec(MID.CFAST_SHOOT, "cFastshoot", Reply.OK),
     MessageSpec(MID.PFAST_SHOOT, "pFastshoot", Reply.OK),
     MessageSpec(MID.SHOOT_SEQ_FAST, "shootSeqFast", Reply.SEQUENCE),
@@ -160,6 +175,10 @@ _TABLE: tuple[MessageSpec, ...] = (
         Reply.GROUND_TRUTH,
     ),
     MessageSpec(MID.GET_CURRENT_LEVEL_SCORE, "getCurrentLevelScore", Reply.INT),
+    MessageSpec(MID.REPORT_NOVELTY_LIKELIHOOD, "reportNoveltyLikelihood", Reply.OK),
+    MessageSpec(MID.REPORT_NOVELTY_DESCRIPTION, "reportNoveltyDescription", Reply.OK),
+    MessageSpec(MID.READY_FOR_NEW_SET, "readyForNewSet", Reply.NEW_SET),
+    MessageSpec(MID.GET_NOVELTY_INFO, "getNoveltyInfo", Reply.INT),
 )
 
 #: MID -> its row of the table.
@@ -173,12 +192,17 @@ BODYLESS: frozenset[MID] = frozenset(
         MID.CLICK_IN_CENTRE, MID.RESTART_LEVEL, MID.LOAD_NEXT_AVAILABLE_LEVEL,
         MID.GET_GROUND_TRUTH_WITH_SCREENSHOT, MID.GET_GROUND_TRUTH_WITHOUT_SCREENSHOT,
         MID.GET_NOISY_GROUND_TRUTH_WITH_SCREENSHOT, MID.GET_NOISY_GROUND_TRUTH_WITHOUT_SCREENSHOT,
-        MID.GET_CURRENT_LEVEL_SCORE,
+        MID.GET_CURRENT_LEVEL_SCORE, MID.READY_FOR_NEW_SET, MID.GET_NOVELTY_INFO,
     }
 )
 #: Single shots: Cartesian (relative dx, dy) and polar (r, theta×100); safe and fast.
 CARTESIAN_SHOTS: frozenset[MID] = frozenset({MID.CSHOOT, MID.CFAST_SHOOT})
 POLAR_SHOTS: frozenset[MID] = frozenset({MID.PSHOOT, MID.PFAST_SHOOT})
+#: Requests with a variable-length body (counts or lengths inside the body).
+VARIABLE_BODIES: frozenset[MID] = frozenset(
+    {MID.SHOOT_SEQ, MID.SHOOT_SEQ_FAST, MID.REPORT_NOVELTY_LIKELIHOOD,
+     MID.REPORT_NOVELTY_DESCRIPTION}
+)
 FAST_SHOTS: frozenset[MID] = frozenset({MID.CFAST_SHOOT, MID.PFAST_SHOOT, MID.SHOOT_SEQ_FAST})
 SEQUENCES: frozenset[MID] = frozenset({MID.SHOOT_SEQ, MID.SHOOT_SEQ_FAST})
 #: Inner MIDs allowed for the shots of a shoot sequence.

@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from PIL import Image, UnidentifiedImageError
 
 from protocol.backend import GameBackend, Shot
 from protocol.gamestate import GameState
@@ -66,8 +67,6 @@ class ReplayBackend(GameBackend):
     # ----------------------------------------------------------------------- observation
     def screenshot(self) -> np.ndarray:
         if self._image is None:
-            from PIL import Image, UnidentifiedImageError
-
             path = self.paths[self.level - 1]
             try:
                 with Image.open(path) as im:

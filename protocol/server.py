@@ -1,28 +1,32 @@
 """``GameServer``: the game's side of the AIBirds protocol, over any :class:`GameBackend`.
 
-One thread accepts connections; each connection gets its own thread and its own backend from
-``backend_factory()`` (one game per agent, as in the competition). The server binds
-127.0.0.1 by default with ``SO_REUSEADDR`` (a restart does not hit TIME_WAIT).
+One thread accepts connections; each connection gets its own thread and its own
+:class:`~protocol.session.GameSession` — one game per agent, as in the competition, built
+lazily at the first request that needs it (a connection that only connects costs no game).
+The server binds 127.0.0.1 by default with ``SO_REUSEADDR`` (a restart does not hit
+TIME_WAIT).
 
-Behaviour on the wire (``../shared/protocol.md``):
+It cannot be knocked over by its clients:
 
-- an unknown MID gets the 1-byte ERR (0) and the connection goes on;
+- at most ``max_clients`` connections are served at once; the others are accepted and closed
+  at once (the client sees EOF), with one log line per burst, not per connection;
+- ``accept()`` failing for want of file descriptors (EMFILE, ENFILE, ENOBUFS, ENOMEM) costs
+  the waiting client its connection (a reserve descriptor is freed to accept and close it)
+  and a short, growing pause — never the server;
+- a connection idle for ``idle_timeout`` seconds between requests is closed;
+- an unknown MID gets the 1-byte ERR and the connection goes on, but unknown bytes are
+  logged once per connection (then counted), and ``max_junk`` of them in a row close it;
 - a truncated request (EOF or ``io_timeout`` inside a body) or a client hang-up closes that
-  connection only, with one log line;
-- a request the backend cannot serve (it raises, or the request is malformed) gets the
-  "refused" reply of the right shape (0, a 0×0 screenshot, empty text, zero scores) and a
-  log line;
-- polar shots (32/42 and in sequences) are converted to Cartesian before the backend sees them:
-  dx = −r·cos θ, dy = r·sin θ with θ = theta×100 / 100 degrees;
-- in the ``sciencebirds`` dialect a cshoot may be the 4-int absolute form (Science Birds
-  ≥ 0.3.7) or the 6-int relative one: after 16 body bytes the server waits up to
-  ``shot_grace_s`` for 8 more (clients send a request in one write, so they come together);
-  the backend then gets ``Shot(None, None, x, y, t1, t2)`` — no focus point, ``dx, dy``
-  holding the absolute release point;
-- with ``time_limit_min`` set, the clock starts when the server starts serving; after the
-  limit every request is answered with the single termination byte 0xFF, and
-  ``drop_after_s`` (180 s, as in the competition) later all clients are dropped and the
-  server stops.
+  connection only, with one log line; a request the backend cannot serve gets the refusal
+  of the reply's shape (see :mod:`protocol.session`).
+
+On the wire (``../shared/protocol.md``): in the ``sciencebirds`` dialect a shot may be the
+4-int form (Science Birds ≥ 0.3.7) or the 6-int one: after 16 body bytes the server waits up
+to ``shot_grace_s`` for 8 more (clients send a request in one write, so they come together);
+the same holds for the optional fifth int of a 38 and the extras clients append to a 66.
+With ``time_limit_min`` set, the clock starts when the server starts serving; after the
+limit every request is answered with the single termination byte 0xFF, and ``drop_after_s``
+(180 s, as in the competition) later all clients are dropped and the server stops.
 
 Example::
 
@@ -33,9 +37,9 @@ Example::
 
 from __future__ import annotations
 
+import errno
 import logging
-import math
-import select
+import os
 import socket
 import threading
 import time
@@ -43,38 +47,22 @@ from collections.abc import Callable
 from typing import Any
 
 from protocol import codec
-from protocol.backend import GameBackend, Shot
-from protocol.codec import (
-    AbsoluteShotRequest,
-    Command,
-    Configure,
-    LoadLevel,
-    SetSimulationSpeed,
-    ShootSequence,
-    ShotRequest,
-)
-from protocol.errors import ProtocolError
-from protocol.messages import (
-    CARTESIAN_SHOTS,
-    ERR,
-    FAST_SHOTS,
-    MAX_SEQUENCE,
-    MESSAGES,
-    MID,
-    SEQUENCES,
-    TERMINATE,
-    Dialect,
-    describe,
-)
+from protocol.backend import GameBackend
+from protocol.codec import ANY_TAIL, MAX_NOVELTY_TAIL
+from protocol.messages import MESSAGES, MID, Dialect, describe
+from protocol.session import BackendUnavailable, GameSession, ReplyParts
+from protocol.sockets import has_data
 
 log = logging.getLogger(__name__)
 
+#: ``accept()`` errors that mean "out of descriptors or memory", not "this client failed".
+RESOURCE_ERRORS = frozenset({errno.EMFILE, errno.ENFILE, errno.ENOBUFS, errno.ENOMEM})
+#: The pause after such an error grows from the first value to the second, seconds.
+BACKOFF_S = (0.05, 1.0)
+#: At most one log line per this many seconds for refusals and descriptor shortages.
+LOG_EVERY_S = 10.0
 
-#: A reply: bytes, or parts for one scatter-gather send (a screenshot's pixels are not copied).
-Reply = bytes | bytearray | tuple[bytes | memoryview, ...]
-
-
-def _send(sock: socket.socket, reply: Reply) -> None:
+def _send(sock: socket.socket, reply: ReplyParts) -> None:
     """Send a whole reply; parts go out with ``sendmsg`` (partial sends resumed)."""
     if not isinstance(reply, tuple):
         sock.sendall(reply)
@@ -94,15 +82,52 @@ class _Truncated(Exception):
     """A request body that did not arrive (EOF or timeout); the connection is closed."""
 
 
-class GameServer:
-    """A threaded AIBirds protocol server.
+class _Throttle:
+    """Lets one log line through every ``every_s`` seconds and counts the ones held back."""
 
-    ``backend_factory()`` is called once per connection. ``port=0`` picks a free port (see
-    :attr:`address`). The socket is bound when the server is made; :meth:`start` serves in a
-    background thread, :meth:`serve_forever` in the calling one.
+    def __init__(self, every_s: float = LOG_EVERY_S) -> None:
+        self.every_s = every_s
+        self._last = -float("inf")
+        self._held = 0
+        self._lock = threading.Lock()
+
+    def ready(self) -> tuple[bool, int]:
+        """``(log now?, lines held back since the last one)``."""
+        with self._lock:
+            now = time.monotonic()
+            if now - self._last >= self.every_s:
+                held, self._held, self._last = self._held, 0, now
+                return True, held
+            self._held += 1
+            return False, 0
+
+
+def _check_port(port: int) -> int:
+    if not isinstance(port, int) or not 0 <= port <= 65535:
+        raise ValueError(f"port must be 0-65535 (0 = any free port), got {port!r}")
+    return port
+
+
+def _positive(name: str, value: float | None, *, allow_none: bool = False) -> float | None:
+    if value is None and allow_none:
+        return None
+    if value is None or not value > 0:
+        raise ValueError(f"{name} must be > 0, got {value!r}")
+    return float(value)
+
+
+class GameServer:
+    """A threaded AIBirds protocol server (see the module docstring).
+
+    ``backend_factory()`` is called once per connection, at its first request. ``port=0``
+    picks a free port (see :attr:`address`). The socket is bound when the server is made;
+    :meth:`start` serves in a background thread, :meth:`serve_forever` in the calling one.
 
     ``time_limit_min`` (minutes, fractions allowed) also fills the time-limit byte of the
     configure reply (rounded up); ``round_id`` is the round byte sent to accepted teams.
+    ``max_clients`` caps the connections served at once; ``idle_timeout`` (seconds, None =
+    never) closes a connection silent between requests; ``max_junk`` unknown bytes in a row
+    close a connection.
     """
 
     def __init__(
@@ -118,11 +143,18 @@ class GameServer:
         io_timeout: float = 30.0,
         shot_grace_s: float = 0.05,
         backlog: int = 32,
+        max_clients: int = 64,
+        idle_timeout: float | None = 900.0,
+        max_junk: int = 4096,
     ) -> None:
         if not 1 <= round_id <= 254:
             raise ValueError(f"round_id must be 1-254, got {round_id}")
         if time_limit_min is not None and not time_limit_min > 0:
             raise ValueError(f"time_limit_min must be > 0 minutes, got {time_limit_min}")
+        if not isinstance(max_clients, int) or max_clients < 1:
+            raise ValueError(f"max_clients must be an int >= 1, got {max_clients!r}")
+        if not isinstance(max_junk, int) or max_junk < 1:
+            raise ValueError(f"max_junk must be an int >= 1, got {max_junk!r}")
         self.backend_factory = backend_factory
         self.time_limit_min = time_limit_min
         self.round_id = round_id
@@ -133,30 +165,50 @@ class GameServer:
                 f"dialect must be 'aibirds' or 'sciencebirds', got {dialect!r}"
             ) from None
         self.drop_after_s = drop_after_s
-        self.io_timeout = io_timeout
+        self.io_timeout = _positive("io_timeout", io_timeout)
         self.shot_grace_s = shot_grace_s
-        self._listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        self._listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        try:
-            self._listener.bind((host, port))
-            self._listener.listen(backlog)
-        except OSError:
-            self._listener.close()
-            raise
-        self._listener.settimeout(0.2)  # the accept loop looks at the stop flag this often
+        self.max_clients = max_clients
+        self.idle_timeout = _positive("idle_timeout", idle_timeout, allow_none=True)
+        self.max_junk = max_junk
+        self._listener = self._bind(host, _check_port(port), backlog)
         self._address: tuple[str, int] = self._listener.getsockname()[:2]
         self._stop = threading.Event()
         self._lock = threading.Lock()
         self._conns: dict[socket.socket, threading.Thread] = {}
         self._thread: threading.Thread | None = None
         self._started_at: float | None = None
+        self._reserve: int | None = None
+        self._refusals = _Throttle()
+        self._shortages = _Throttle()
         self.connections_served = 0
+        #: Connections closed at once because ``max_clients`` were being served, and
+        #: connections lost to a descriptor shortage.
+        self.connections_refused = 0
+        self.connections_dropped = 0
+
+    @staticmethod
+    def _bind(host: str, port: int, backlog: int) -> socket.socket:
+        listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            listener.bind((host, port))
+            listener.listen(backlog)
+        except OSError:
+            listener.close()
+            raise
+        listener.settimeout(0.2)  # the accept loop looks at the stop flag this often
+        return listener
 
     # ----------------------------------------------------------------------- lifecycle
     @property
     def address(self) -> tuple[str, int]:
         """``(host, port)`` actually bound."""
         return self._address
+
+    @property
+    def active_connections(self) -> int:
+        with self._lock:
+            return len(self._conns)
 
     def start(self) -> GameServer:
         """Serve in a background (daemon) thread; returns ``self``."""
@@ -171,7 +223,10 @@ class GameServer:
         """Accept connections until :meth:`stop` (or the end of a timed round)."""
         if self._started_at is None:
             self._started_at = time.monotonic()
-        log.info("serving on %s:%d (%s dialect)", *self._address, self.dialect.value)
+        self._take_reserve()
+        log.info("serving on %s:%d (%s dialect, at most %d clients)", *self._address,
+                 self.dialect.value, self.max_clients)
+        backoff = BACKOFF_S[0]
         try:
             while not self._stop.is_set():
                 if self._past_drop_deadline():
@@ -182,14 +237,18 @@ class GameServer:
                     sock, peer = self._listener.accept()
                 except TimeoutError:
                     continue
-                except OSError:
+                except OSError as exc:
                     if self._stop.is_set():
                         break
-                    raise
-                self._spawn(sock, peer)
+                    self._accept_failed(exc, backoff)
+                    backoff = min(BACKOFF_S[1], 2 * backoff)
+                    continue
+                backoff = BACKOFF_S[0]
+                self._admit(sock, peer)
         finally:
             self._stop.set()
             self._close_all()
+            self._release_reserve()
 
     def stop(self, timeout: float = 5.0) -> None:
         """Stop accepting, drop every client and wait for the threads to end."""
@@ -225,6 +284,72 @@ class GameServer:
         except OSError:
             pass
 
+    # ----------------------------------------------------------------------- admission
+    def _take_reserve(self) -> None:
+        """Hold one spare descriptor, freed at EMFILE to accept and close a waiting client."""
+        if self._reserve is None:
+            try:
+                self._reserve = os.open(os.devnull, os.O_RDONLY)
+            except OSError:
+                self._reserve = None
+
+    def _release_reserve(self) -> None:
+        if self._reserve is not None:
+            os.close(self._reserve)
+            self._reserve = None
+
+    def _accept_failed(self, exc: OSError, pause: float) -> None:
+        """``accept()`` failed: shed the waiting clients if descriptors ran out, then pause."""
+        shortage = exc.errno in RESOURCE_ERRORS
+        shed = self._shed_waiting() if shortage else 0
+        go, held = self._shortages.ready()
+        if go:
+            what = "out of file descriptors" if shortage else "accept() failed"
+            more = f" ({held} more such events not logged)" if held else ""
+            log.warning("%s (%s) with %d clients connected: closed %d waiting client(s),"
+                        " pausing %.2f s%s", what, exc.strerror or exc, self.active_connections,
+                        shed, pause, more)
+        self._stop.wait(pause)
+
+    def _shed_waiting(self, limit: int = 4096) -> int:
+        """Accept and close the clients waiting in the backlog, with the reserve descriptor
+        freed for it: they see EOF at once instead of hanging in a queue nobody serves."""
+        if self._reserve is None:
+            return 0
+        self._release_reserve()
+        shed = 0
+        self._listener.setblocking(False)
+        try:
+            while shed < limit:
+                try:
+                    sock, _ = self._listener.accept()
+                except OSError:  # none waiting (EAGAIN), or still no descriptor
+                    break
+                sock.close()
+                shed += 1
+        finally:
+            self._listener.settimeout(0.2)
+            self._take_reserve()
+        self.connections_dropped += shed
+        return shed
+
+    def _admit(self, sock: socket.socket, peer: Any) -> None:
+        with self._lock:
+            full = len(self._conns) >= self.max_clients
+        if full:
+            self.connections_refused += 1
+            try:
+                sock.close()
+            except OSError:
+                pass
+            go, held = self._refusals.ready()
+            if go:
+                log.warning("refused %s:%s: %d clients are connected (--max-clients)%s",
+                            peer[0], peer[1], self.max_clients,
+                            f"; {held} more refused since the last such line" if held else "")
+            return
+        self._spawn(sock, peer)
+
     # ----------------------------------------------------------------------- the clock
     def time_up(self) -> bool:
         """True once the round's time limit has passed (termination replies from then on)."""
@@ -250,7 +375,7 @@ class GameServer:
             self.connections_served += 1
         t.start()
 
-    def _recv_exact(self, sock: socket.socket, n: int, what: str) -> bytes:
+    def _recv_exact(self, sock: socket.socket, n: int, what: str, have: int) -> bytes:
         buf = bytearray(n)
         view = memoryview(buf)
         off = 0
@@ -259,161 +384,129 @@ class GameServer:
                 k = sock.recv_into(view[off:])
             except TimeoutError:
                 raise _Truncated(
-                    f"truncated {what} request: expected {n} body bytes, got {off} in"
-                    f" {self.io_timeout:g} s"
+                    f"truncated {what} request: expected {have + n} body bytes, got"
+                    f" {have + off} in {self.io_timeout:g} s"
                 ) from None
             if k == 0:
                 raise _Truncated(
-                    f"truncated {what} request: expected {n} body bytes, got {off} then EOF"
+                    f"truncated {what} request: expected {have + n} body bytes, got"
+                    f" {have + off} then EOF"
                 )
             off += k
         return bytes(buf)
 
     def _read_body(self, sock: socket.socket, mid: MID) -> bytes:
+        """The request's body: its mandatory part (counts inside it followed), then an
+        optional tail that arrived with it (see the module docstring)."""
         what = describe(mid)
-        if mid in SEQUENCES:
-            head = self._recv_exact(sock, 1, what)
-            return head + self._recv_exact(sock, codec.SEQUENCE_ENTRY * head[0], what)
-        size = codec.body_size(mid, self.dialect)
-        assert size is not None
-        body = self._recv_exact(sock, size, what) if size else b""
-        if mid in CARTESIAN_SHOTS and self.dialect.is_science_birds:
-            # 4-int absolute or 6-int relative form: the longer one's 8 bytes come with it.
-            ready, _, _ = select.select([sock], [], [], self.shot_grace_s)
-            if ready and sock.recv(1, socket.MSG_PEEK):
-                body += self._recv_exact(sock, 8, what)
+        body = b""
+        try:
+            while need := codec.body_needed(mid, body, self.dialect):
+                body += self._recv_exact(sock, need, what, len(body))
+        except codec.ProtocolError as exc:  # a count that cannot be: the end is lost
+            raise _Truncated(f"malformed {what} request: {exc}") from None
+        tail = codec.optional_tail(mid, self.dialect)
+        if tail and has_data(sock, self.shot_grace_s):
+            if tail == ANY_TAIL:
+                body += self._take_available(sock, MAX_NOVELTY_TAIL)
+            else:
+                body += self._recv_exact(sock, tail, what, len(body))
         return body
+
+    def _take_available(self, sock: socket.socket, limit: int) -> bytes:
+        """What arrives within ``shot_grace_s`` of each piece, up to ``limit`` bytes."""
+        out = bytearray()
+        while len(out) < limit and has_data(sock, self.shot_grace_s):
+            chunk = sock.recv(limit - len(out))
+            if not chunk:
+                break
+            out += chunk
+        return bytes(out)
 
     def _serve_connection(self, sock: socket.socket, peer: Any) -> None:
         name = f"{peer[0]}:{peer[1]}"
-        backend: GameBackend | None = None
+        session = GameSession(self.backend_factory, self.dialect, round_id=self.round_id,
+                              time_limit_min=self.time_limit_min, time_up=self.time_up,
+                              name=name)
+        junk = _Junk(name, self.max_junk)
         try:
-            try:
-                backend = self.backend_factory()
-            except Exception as exc:  # a broken factory must not take the server down
-                log.error("client %s: the backend factory failed (%r); closing", name, exc)
-                return
             log.info("client %s connected", name)
-            while not self._stop.is_set():
-                sock.settimeout(None)  # an agent may think for as long as it likes
-                first = sock.recv(1)
-                if not first:
-                    log.info("client %s disconnected", name)
-                    return
-                sock.settimeout(self.io_timeout)
-                mid_byte = first[0]
-                if mid_byte not in MESSAGES:
-                    log.info("client %s: %s, answering ERR", name, describe(mid_byte))
-                    sock.sendall(bytes((TERMINATE if self.time_up() else ERR,)))
-                    continue
-                mid = MID(mid_byte)
-                body = self._read_body(sock, mid)
-                if self.time_up():
-                    sock.sendall(bytes((TERMINATE,)))
-                    continue
-                _send(sock, self._reply(backend, mid, body, name))
+            self._requests(sock, name, session, junk)
         except _Truncated as exc:
             log.warning("client %s: %s; closing the connection", name, exc)
+        except BackendUnavailable as exc:
+            log.error("client %s: %s; closing the connection", name, exc)
         except OSError as exc:
             if not self._stop.is_set():
                 log.warning("client %s: connection lost (%s); closing it", name, exc)
         except Exception as exc:  # a bug here must cost one connection, never the server
             log.exception("client %s: unexpected error %r; closing the connection", name, exc)
         finally:
+            junk.summary()
             try:
                 sock.close()
             except OSError:
                 pass
-            if backend is not None:
-                try:
-                    backend.close()
-                except Exception as exc:
-                    log.warning("client %s: backend.close() failed: %r", name, exc)
+            session.close()
             # Last: stop() joins the threads it finds here, so a connection leaves only once
             # its backend is closed (else stop() could return before backend.close()).
             with self._lock:
                 self._conns.pop(sock, None)
 
-    # ----------------------------------------------------------------------- dispatch
-    def _n_levels(self, backend: GameBackend) -> int:
-        try:
-            return max(0, min(255, int(backend.number_of_levels())))
-        except Exception:
-            return 0
+    def _requests(self, sock: socket.socket, name: str, session: GameSession,
+                  junk: _Junk) -> None:
+        """Serve requests on one connection until EOF, idleness, junk or stop."""
+        while not self._stop.is_set():
+            sock.settimeout(self.idle_timeout)  # None: an agent may think as long as it likes
+            try:
+                first = sock.recv(1)
+            except TimeoutError:
+                log.info("client %s: idle for %g s; closing the connection", name,
+                         self.idle_timeout)
+                return
+            if not first:
+                log.info("client %s disconnected", name)
+                return
+            sock.settimeout(self.io_timeout)
+            mid_byte = first[0]
+            if mid_byte not in MESSAGES:
+                _send(sock, session.handle(mid_byte, b""))  # ERR (or 0xFF after time-up)
+                if junk.add(mid_byte):
+                    return
+                continue
+            junk.reset()
+            mid = MID(mid_byte)
+            body = self._read_body(sock, mid)  # read even after time-up: the stream stays whole
+            _send(sock, session.handle(mid, body))
 
-    def _reply(self, backend: GameBackend, mid: MID, body: bytes, name: str) -> Reply:
-        """The reply bytes to one request; the backend's failures become refusals."""
-        n_shots = body[0] if mid in SEQUENCES and body else 0
-        try:
-            request = codec.decode_body(mid, body, self.dialect)
-            return self._dispatch(backend, request)
-        except (ProtocolError, ValueError, NotImplementedError) as exc:
-            log.warning("client %s: %s refused: %s", name, describe(mid), exc)
-        except Exception as exc:
-            log.exception("client %s: backend failed on %s: %r", name, describe(mid), exc)
-        return codec.error_reply(
-            mid, self.dialect, n_levels=self._n_levels(backend), n_shots=n_shots
-        )
 
-    def _shot(self, s: ShotRequest) -> Shot:
-        if s.polar:
-            dx, dy = codec.polar_to_cartesian(s.a, s.b)
-        else:
-            dx, dy = s.a, s.b
-        return Shot(s.fx, s.fy, dx, dy, s.t1, s.t2)
+class _Junk:
+    """Unknown MIDs of one connection: the first is logged, the rest counted; ``limit`` in a
+    row end the connection."""
 
-    def _scores(self, backend: GameBackend, scores: list[int]) -> list[int]:
-        if self.dialect.is_science_birds:
-            return [int(s) for s in scores]
-        n = self._n_levels(backend)  # aibirds: exactly the count the configure reply gave
-        return ([int(s) for s in scores] + [0] * n)[:n]
+    def __init__(self, name: str, limit: int) -> None:
+        self.name = name
+        self.limit = limit
+        self.total = 0
+        self.in_a_row = 0
 
-    def _dispatch(self, backend: GameBackend, req: codec.Request) -> Reply:
-        d = self.dialect
-        if isinstance(req, Configure):
-            round_, limit, levels = backend.configure(req.team_id, req.mode)
-            if self.time_limit_min is not None:
-                limit = math.ceil(self.time_limit_min)
-            reply = (self.round_id if round_ else 0, max(0, min(255, int(limit))),
-                     max(0, min(255, int(levels))))
-            return codec.encode_reply(MID.CONFIGURE, reply, d)
-        if isinstance(req, ShotRequest):
-            ok = backend.shoot(self._shot(req), fast=req.mid in FAST_SHOTS)
-            return codec.encode_reply(req.mid, ok, d)
-        if isinstance(req, AbsoluteShotRequest):
-            shot = Shot(None, None, req.x, req.y, req.t1, req.t2)
-            return codec.encode_reply(req.mid, backend.shoot(shot, fast=req.mid in FAST_SHOTS), d)
-        if isinstance(req, ShootSequence):
-            if len(req.shots) > MAX_SEQUENCE:
-                raise ValueError(f"at most {MAX_SEQUENCE} shots per sequence, got {len(req.shots)}")
-            fast = req.mid in FAST_SHOTS
-            results = [bool(backend.shoot(self._shot(s), fast=fast)) for s in req.shots]
-            return codec.encode_reply(req.mid, results, d)
-        if isinstance(req, LoadLevel):
-            return codec.encode_reply(MID.LOAD_LEVEL, backend.load_level(req.level), d)
-        if isinstance(req, SetSimulationSpeed):
-            ok = backend.set_simulation_speed(req.speed)
-            return codec.encode_reply(MID.SET_SIMULATION_SPEED, ok, d)
-        assert isinstance(req, Command)
-        m = req.mid
-        if m is MID.DO_SCREENSHOT:
-            return codec.screenshot_parts(backend.screenshot())
-        if m in (MID.GET_GROUND_TRUTH_WITH_SCREENSHOT, MID.GET_NOISY_GROUND_TRUTH_WITH_SCREENSHOT):
-            text = backend.ground_truth(m is MID.GET_NOISY_GROUND_TRUTH_WITH_SCREENSHOT)
-            return (codec.encode_text(text), *codec.screenshot_parts(backend.screenshot()))
-        handlers: dict[MID, Callable[[], Any]] = {
-            MID.GET_STATE: backend.state,
-            MID.GET_BEST_SCORES: lambda: self._scores(backend, backend.best_scores()),
-            MID.GET_MY_SCORE: lambda: self._scores(backend, backend.my_scores()),
-            MID.GET_CURRENT_LEVEL: backend.current_level,
-            MID.GET_NUMBER_OF_LEVELS: backend.number_of_levels,
-            MID.FULLY_ZOOM_OUT: backend.zoom_out,
-            MID.FULLY_ZOOM_IN: backend.zoom_in,
-            MID.CLICK_IN_CENTRE: backend.click_in_centre,
-            MID.RESTART_LEVEL: backend.restart_level,
-            MID.LOAD_NEXT_AVAILABLE_LEVEL: backend.load_next_available_level,
-            MID.GET_GROUND_TRUTH_WITHOUT_SCREENSHOT: lambda: backend.ground_truth(False),
-            MID.GET_NOISY_GROUND_TRUTH_WITHOUT_SCREENSHOT: lambda: backend.ground_truth(True),
-            MID.GET_CURRENT_LEVEL_SCORE: backend.current_level_score,
-        }
-        return codec.encode_reply(m, handlers[m](), d)
+    def add(self, byte: int) -> bool:
+        """Count one unknown byte; True when the connection should close."""
+        self.total += 1
+        self.in_a_row += 1
+        if self.total == 1:
+            log.info("client %s: %s, answering ERR (further unknown bytes are counted, not"
+                     " logged)", self.name, describe(byte))
+        if self.in_a_row >= self.limit:
+            log.warning("client %s: %d unknown bytes in a row: not an AIBirds client; closing"
+                        " the connection", self.name, self.in_a_row)
+            return True
+        return False
+
+    def reset(self) -> None:
+        self.in_a_row = 0
+
+    def summary(self) -> None:
+        if self.total > 1:
+            log.info("client %s: %d unknown bytes were answered ERR in all", self.name,
+                     self.total)

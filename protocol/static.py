@@ -3,8 +3,9 @@
 It plays by the rules of :class:`~protocol.backend.GameBackend` without any physics: every
 level shows the same image (screen pixels, (H, W, 3) uint8 RGB), the state is PLAYING, shots
 are accepted and recorded in :attr:`shots` as ``(Shot, fast)``, a shot scores
-``score_per_shot`` points, and the ground truth is a minimal SAIL-ON GeoJSON with the ground
-line.
+``score_per_shot`` points, the ground truth is a minimal SAIL-ON GeoJSON with the ground
+line, ``focus`` is the focus point 4-int polar shots start from (None: refused), and novelty
+reports (66, 67) are kept in :attr:`novelty_reports`.
 
 >>> b = StaticBackend(n_levels=3)
 >>> b.screenshot().shape, b.load_level(2), b.current_level(), b.load_level(4)
@@ -14,6 +15,7 @@ line.
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -25,7 +27,7 @@ class StaticBackend(GameBackend):
     """A game whose every level shows ``image`` (default: a grey 840×480 gradient)."""
 
     def __init__(self, image: np.ndarray | None = None, n_levels: int = 3,
-                 score_per_shot: int = 100) -> None:
+                 score_per_shot: int = 100, focus: tuple[int, int] | None = None) -> None:
         if image is None:
             image = np.zeros((480, 840, 3), np.uint8)
             image[:] = np.linspace(40, 220, 840, dtype=np.uint8)[None, :, None]
@@ -46,6 +48,9 @@ class StaticBackend(GameBackend):
         self.closed = False
         self.team_id: int | None = None
         self.mode: int | None = None
+        self.focus = focus
+        #: SAIL-ON reports received (66 as a tuple of its fields, 67 as its text).
+        self.novelty_reports: list[object] = []
 
     def configure(self, team_id: int, mode: int | None = None) -> tuple[int, int, int]:
         self.team_id, self.mode = team_id, mode
@@ -70,6 +75,20 @@ class StaticBackend(GameBackend):
         self.scores[i] = max(self.scores[i], self.level_score)
         return True
 
+    def focus_point(self) -> tuple[int, int] | None:
+        return self.focus
+
+    def report_novelty_likelihood(self, likelihood: float, non_likelihood: float,
+                                  object_ids: Sequence[int], level: int,
+                                  description: str) -> bool:
+        self.novelty_reports.append(
+            (likelihood, non_likelihood, tuple(object_ids), level, description))
+        return True
+
+    def report_novelty_description(self, text: str) -> bool:
+        self.novelty_reports.append(text)
+        return True
+
     def zoom_out(self) -> bool:
         self.zoom = -1
         return True
@@ -79,7 +98,7 @@ class StaticBackend(GameBackend):
         return True
 
     def set_simulation_speed(self, speed: int) -> bool:
-        if not 0 <= speed <= 50:
+        if not super().set_simulation_speed(speed):
             return False
         self.speed = speed
         return True

@@ -12,6 +12,15 @@ The JSON is a list holding one GeoJSON ``FeatureCollection`` (../shared/science-
   ``properties.currentLife`` (the remaining life as a fraction of the full life, 0–1);
 * ``Trajectory``: the last flight's points as a ``MultiPoint`` (id ``"2147483647"``).
 
+Labels (``labels=``): ``"plain"`` as above, the game's default; ``"dev"`` as Science Birds
+writes them with ``--dev`` (what Phy-Q's agents read, ``SymbolicStateDevReader``): the sprite's
+name — ``pig_basic_small_1``, ``bird_red_1``, ``wood_rect_fat_1``, ``ice_circle_small_2``,
+``stone_square_hole_1`` — and ``TNT``, ``Platform``, ``Slingshot``, ``Ground``,
+``Trajectory``. The trailing number is the damage stage of the sprite (1 intact, up to 3 for
+pigs and 4 for blocks, from ``currentLife``); readers use only the words before it, and the
+game's own numbering of its sprite sheets is not public. An egg (a white bird's) is
+``unknown``, the readers' word for what they cannot name.
+
 The bird on the sling and the waiting birds are ``Object`` features of type ``bird`` (the bird on
 the sling has ``properties.onSling = true``). Objects wholly off screen or below the ground are
 left out, as the game does. Noisy ground truth moves each block, platform, TNT and trajectory
@@ -24,10 +33,18 @@ five characters before parsing get exact JSON and all other clients still parse 
 from __future__ import annotations
 
 import json
+import re
+from typing import Literal
 
 import numpy as np
 
+from game.launch.aibirds2014 import reference_point
+from simulator.render import _EDGE, _FILL, PALETTE
 from simulator.view import SceneView, Sprite, circle_polygon, queue_px
+
+Labels = Literal["plain", "dev"]
+#: The label styles :func:`ground_truth` writes.
+LABELS: tuple[str, ...] = ("plain", "dev")
 
 #: Trailing padding for clients that do ``data.decode()[:-5]``.
 PADDING = " " * 5
@@ -48,13 +65,51 @@ def colour_code(rgb: tuple[int, int, int]) -> int:
 
 
 def _colormap(kind: str) -> list[dict]:
-    from simulator.render import _EDGE, _FILL, PALETTE
-
     fill = PALETTE[_FILL.get(kind, kind)]
     edge = PALETTE.get(_EDGE.get(kind, ""), PALETTE["pig_edge"] if kind == "pig" else
                        PALETTE["bird_edge"])
     return [{"color": colour_code(fill), "percent": 0.9},
             {"color": colour_code(edge), "percent": 0.1}]
+
+
+def _snake(name: str) -> str:
+    """``"RectFat"`` → ``"rect_fat"``, ``"BasicSmall"`` → ``"basic_small"``.
+
+    >>> _snake("SquareHole"), _snake("CircleSmall"), _snake("")
+    ('square_hole', 'circle_small', '')
+    """
+    return re.sub(r"(?<=[a-z0-9])(?=[A-Z])", "_", name).lower()
+
+
+def _stage(life: float | None, stages: int) -> int:
+    """The damage-stage sprite (1 intact … ``stages``) of a life fraction in [0, 1]."""
+    if life is None:
+        return 1
+    return min(stages, 1 + int((1.0 - max(0.0, min(1.0, float(life)))) * stages))
+
+
+def dev_label(kind: str, name: str = "", life: float | None = None) -> str:
+    """A sprite's label as Science Birds' ``--dev`` mode writes it (module docstring).
+
+    >>> dev_label("pig", "BasicSmall"), dev_label("red"), dev_label("wood", "RectFat", 0.3)
+    ('pig_basic_small_1', 'bird_red_1', 'wood_rect_fat_3')
+    >>> dev_label("tnt", "TNT"), dev_label("platform", "Platform"), dev_label("egg")
+    ('TNT', 'Platform', 'unknown')
+    """
+    if kind == "tnt":
+        return "TNT"
+    if kind == "platform":
+        return "Platform"
+    if kind == "pig":
+        size = _snake(name).removeprefix("pig_") or "basic_small"
+        if not size.startswith("basic_"):  # the readers know basic_small/medium/big only
+            size = f"basic_{size}"
+        return f"pig_{size}_{_stage(life, 3)}"
+    if kind in ("wood", "ice", "stone"):
+        return f"{kind}_{_snake(name) or 'rect'}_{_stage(life, 4)}"
+    if kind in ("red", "yellow", "blue", "black", "white"):
+        return f"bird_{kind}_1"
+    return "unknown"
 
 
 def _feature(ident: str, label: str, coords: list, props: dict | None = None) -> dict:
@@ -81,12 +136,18 @@ def sprite_outline_px(view: SceneView, sprite: Sprite) -> np.ndarray:
     """A sprite's outline in screen px (y down), (N, 2) float64."""
     if sprite.polygon is not None:
         return view.camera.to_screen(sprite.polygon)
+    assert sprite.circle is not None  # a Sprite has exactly one of the two
     cx, cy, r = sprite.circle
     return view.camera.to_screen(circle_polygon(cx, cy, r))
 
 
-def ground_truth(view: SceneView, noise: np.random.Generator | None = None) -> list[dict]:
-    """The ground truth as a Python object (a list with one FeatureCollection)."""
+def ground_truth(view: SceneView, noise: np.random.Generator | None = None,
+                 labels: Labels = "plain") -> list[dict]:
+    """The ground truth as a Python object (a list with one FeatureCollection); ``labels``
+    ``"plain"`` or ``"dev"`` (module docstring)."""
+    if labels not in LABELS:
+        raise ValueError(f"labels must be one of {LABELS}, got {labels!r}")
+    dev = labels == "dev"
     cam = view.camera
     w, h, ground = cam.width, cam.height, cam.ground_row
     features: list[dict] = [{"type": "Feature", "geometry": {},
@@ -107,10 +168,14 @@ def ground_truth(view: SceneView, noise: np.random.Generator | None = None) -> l
         props: dict = {"type": kind, "name": s.name, "colormap": _colormap(s.kind)}
         if s.life is not None:
             props["currentLife"] = round(float(s.life), 3)
-        label = "Platform" if s.kind == "platform" else "Object"
+        if dev:
+            label = dev_label(s.kind, s.name, s.life)
+        else:
+            label = "Platform" if s.kind == "platform" else "Object"
         features.append(_feature(str(s.ident), label, _ring(pts), props))
     for i, (kind, bx, by, r, on) in enumerate(queue_px(view)):
-        features.append(_feature(f"bird{i}", "Object", _ring(circle_polygon(bx, by, r)),
+        label = dev_label(kind) if dev else "Object"
+        features.append(_feature(f"bird{i}", label, _ring(circle_polygon(bx, by, r)),
                                  {"type": "bird", "name": f"Bird{kind.capitalize()}",
                                   "onSling": on, "colormap": _colormap(kind)}))
     if view.trajectory is not None and len(view.trajectory):
@@ -127,8 +192,6 @@ def ground_truth(view: SceneView, noise: np.random.Generator | None = None) -> l
 
 
 def _colormap_sling() -> list[dict]:
-    from simulator.render import PALETTE
-
     return [{"color": colour_code(PALETTE["sling"]), "percent": 0.8},
             {"color": colour_code(PALETTE["sling_dark"]), "percent": 0.2}]
 
@@ -140,9 +203,10 @@ def _disk(rng: np.random.Generator, radius: float, n: int = 1) -> np.ndarray:
     return np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
 
 
-def ground_truth_json(view: SceneView, noise: np.random.Generator | None = None) -> str:
+def ground_truth_json(view: SceneView, noise: np.random.Generator | None = None,
+                      labels: Labels = "plain") -> str:
     """The ground truth as JSON text, padded with five trailing spaces (module docstring)."""
-    return json.dumps(ground_truth(view, noise), separators=(",", ":")) + PADDING
+    return json.dumps(ground_truth(view, noise, labels), separators=(",", ":")) + PADDING
 
 
 def screenshot_truth(view: SceneView, image_name: str = "", level: str = "") -> dict:
@@ -154,8 +218,6 @@ def screenshot_truth(view: SceneView, image_name: str = "", level: str = "") -> 
     ``tnt_count``; ``birds`` count per type (``RedBird`` …, the bird on the sling included);
     ``bird_on_sling`` its type or None; ``blocks`` count per material; ``ground_y``.
     """
-    from game.launch.aibirds2014 import reference_point
-
     cam = view.camera
     pigs = []
     for s in view.sprites:

@@ -32,10 +32,6 @@ ALLOWED: dict[str, frozenset[str]] = {
 
 #: Violations being removed right now (issue 12); whoever fixes one deletes its line here.
 KNOWN: frozenset[str] = frozenset({
-    "protocol.cli -> simulator.backend",
-    "protocol.cli -> simulator.levels",
-    "planner.rebound <-> planner.refine",
-    "agent.commands <-> agent.demo",
 })
 
 

@@ -94,7 +94,8 @@ def test_every_aibirds_message(game: Game) -> None:
         assert c.get_current_level_score() == 7 * backend.score_per_shot
         # the Science Birds additions also work in the aibirds dialect
         assert c.set_game_simulation_speed(20) is True and backend.speed == 20
-        assert c.set_game_simulation_speed(51) is False
+        assert c.set_game_simulation_speed(100) is True and backend.speed == 100  # Phy-Q's
+        assert c.set_game_simulation_speed(101) is False
         assert c.get_number_of_levels() == 5
         assert c.load_next_available_level() == 4 and c.get_current_level() == 4
         gt = c.get_ground_truth_without_screenshot()

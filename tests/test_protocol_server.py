@@ -112,9 +112,12 @@ def test_random_byte_streams_never_crash_the_server(server: GameServer) -> None:
     for data in streams:
         assert time.monotonic() < deadline
         with socket.create_connection(server.address, timeout=5) as s:
-            s.sendall(data)
-            s.shutdown(socket.SHUT_WR)
-            _drain(s)
+            try:  # the server may close first: a count inside a 66/67 body that cannot be
+                s.sendall(data)
+                s.shutdown(socket.SHUT_WR)
+                _drain(s)
+            except OSError:
+                pass
     # still serving, every connection thread gone
     with AgentClient(port=server.address[1], timeout=5) as c:
         assert c.get_game_state() is GameState.PLAYING
