@@ -16,7 +16,8 @@ BENCHMARKS: dict[str, str] = {
     "btc": "benchmarks.btc",
     "vision": "benchmarks.vision",
     "sim": "benchmarks.sim",
-    "agent": "benchmarks.agent",
+    "agent": "benchmarks.agent", "fidelity": "benchmarks.fidelity", "launch": "benchmarks.launch",
+    "reconstruct": "benchmarks.reconstruct",
 }
 
 

@@ -11,6 +11,10 @@ pixels per unit:
 World coordinates are units with y up (origin the level centre, ground surface at y = −3.5);
 screen coordinates are pixels with the origin top-left and y down.
 
+Zooming in (the protocol's 35) narrows the view to the level's ``minWidth`` with its left edge
+kept where the zoomed-out view has it (``LeftBound``): the centre moves to
+``x = width/2 − maxWidth/2``, so ``px = W/2 + ppu·(X − x)``; :attr:`Camera.x` is that centre.
+
 The sling box is the rectangle vision and the ground truth report for the slingshot. Its
 reference point ``(x + 0.5·w, y + 0.65·w)`` (the AIBirds trajectory model's focus point) is
 placed on the bird's rest point ``sling + (−0.15, 0.8)``. Its size is ``18 × 64`` px at
@@ -22,7 +26,7 @@ under ≈ 4.4 units/s², close to Science Birds' own 10 units/s and 0.48·9.81 =
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -40,8 +44,8 @@ class CameraError(ValueError):
 
 @dataclass(frozen=True)
 class Camera:
-    """The zoomed-out view: ``max_width`` world units across ``width`` px, centred on
-    (0, ``y``) in world units.
+    """The view: ``max_width`` world units across ``width`` px, centred on (``x``, ``y``) in
+    world units (``x`` is 0 when fully zoomed out).
 
     >>> cam = Camera(y=2.0, max_width=30.0)
     >>> cam.ppu
@@ -58,12 +62,13 @@ class Camera:
     max_width: float = 30.0
     width: int = 840
     height: int = 480
+    x: float = 0.0
 
     def __post_init__(self) -> None:
         if not (self.max_width > 0 and np.isfinite(self.max_width)):
             raise CameraError(f"max_width must be a positive number of units, got {self.max_width}")
-        if not np.isfinite(self.y):
-            raise CameraError(f"camera y must be finite, got {self.y}")
+        if not (np.isfinite(self.y) and np.isfinite(self.x)):
+            raise CameraError(f"camera x and y must be finite, got {self.x}, {self.y}")
         if self.width < 16 or self.height < 16:
             raise CameraError(f"screen must be at least 16×16 px, got {self.width}×{self.height}")
 
@@ -76,7 +81,7 @@ class Camera:
         """World points (N, 2) float, y up → screen points (N, 2) float64 px, y down."""
         p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
         out = np.empty_like(p)
-        out[:, 0] = self.width / 2 + self.ppu * p[:, 0]
+        out[:, 0] = self.width / 2 + self.ppu * (p[:, 0] - self.x)
         out[:, 1] = self.height / 2 - self.ppu * (p[:, 1] - self.y)
         return out
 
@@ -84,13 +89,22 @@ class Camera:
         """Screen points (N, 2) px, y down → world points (N, 2) float64 units, y up."""
         p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
         out = np.empty_like(p)
-        out[:, 0] = (p[:, 0] - self.width / 2) / self.ppu
+        out[:, 0] = self.x + (p[:, 0] - self.width / 2) / self.ppu
         out[:, 1] = self.y - (p[:, 1] - self.height / 2) / self.ppu
         return out
 
     def length_to_screen(self, units: float) -> float:
         """A length in world units → px."""
         return units * self.ppu
+
+    def zoomed(self, view_width: float, full_width: float) -> Camera:
+        """This camera narrowed to ``view_width`` units with the left edge of the
+        ``full_width`` view kept (Science Birds' zoom).
+
+        >>> Camera(max_width=30.0).zoomed(20.0, 30.0).to_screen([[-15.0, 2.0]]).tolist()
+        [[0.0, 240.0]]
+        """
+        return replace(self, max_width=view_width, x=view_width / 2 - full_width / 2)
 
     @property
     def ground_row(self) -> int:

@@ -10,7 +10,11 @@
 * ``cornershot sim LEVEL.xml --sweep LO:HI[:STEP]`` verifies a level (:mod:`simulator.sweep`):
   the launch-angle ranges that win with a red bird, and those that kill with no contact first.
 
-Heavy modules are imported inside the handlers so that ``cornershot --help`` stays fast.
+Both take ``--launch-model aibirds2014|sciencebirds`` (how birds are launched; default
+:data:`simulator.launch.DEFAULT_LAUNCH_MODEL`) and ``--size WxH`` (840x480, or 640x480 as the
+SAIL-ON and Phy-Q builds). A level that cannot be read is one line naming file:line and exit
+status 2. Heavy modules are imported inside the handlers so that ``cornershot --help`` stays
+fast.
 """
 
 from __future__ import annotations
@@ -48,14 +52,32 @@ def _sweep_spec(text: str) -> tuple[float, float, float]:
     return parts[0], parts[1], parts[2] if len(parts) == 3 else 0.1
 
 
+def _size_spec(text: str) -> tuple[int, int]:
+    parts = text.lower().split("x")
+    try:
+        w, h = (int(p) for p in parts)
+    except ValueError:
+        w = h = 0
+    if len(parts) != 2 or not (16 <= w <= 8192 and 16 <= h <= 8192):
+        raise argparse.ArgumentTypeError(
+            f"expected WxH with 16 <= W, H <= 8192 px, e.g. 840x480 or 640x480; got {text!r}")
+    return w, h
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--size", type=_size_spec, default=(840, 480), metavar="WxH",
+                   help="screenshot size (default 840x480; Phy-Q/SAIL-ON: 640x480)")
+    p.add_argument("--launch-model", choices=("aibirds2014", "sciencebirds"), default=None,
+                   help="how birds are launched (default: the simulator's, aibirds2014)")
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     render = subparsers.add_parser("render", help="save a simulated screenshot of a level")
     render.add_argument("level", type=Path, help="Science Birds level XML")
     render.add_argument("-o", "--out", type=Path, required=True, help="output PNG")
     render.add_argument("--truth", type=Path, default=None,
                         help="also write the truth JSON (sling box, pigs, birds, GeoJSON)")
-    render.add_argument("--width", type=int, default=840)
-    render.add_argument("--height", type=int, default=480)
+    _common(render)
     render.set_defaults(func=_render)
 
     sim = subparsers.add_parser("sim", help="play one shot in the simulator and save frames")
@@ -69,8 +91,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     sim.add_argument("--out", type=Path, default=None, help="output folder (with --shot)")
     sim.add_argument("--every", type=float, default=0.1,
                      help="simulated seconds between saved frames (0: only the last)")
-    sim.add_argument("--width", type=int, default=840)
-    sim.add_argument("--height", type=int, default=480)
+    _common(sim)
     sim.set_defaults(func=_sim)
 
 
@@ -92,8 +113,10 @@ def _render(args: argparse.Namespace) -> int:
 
     level = _load(args.level)
     if level is None:
-        return 1
-    backend = SimulatorBackend([level], width=args.width, height=args.height)
+        return 2
+    width, height = args.size
+    backend = SimulatorBackend([level], width=width, height=height,
+                               launch_model=args.launch_model)
     image = backend.screenshot()
     args.out.parent.mkdir(parents=True, exist_ok=True)
     Image.fromarray(image).save(args.out)
@@ -111,20 +134,25 @@ def _sim(args: argparse.Namespace) -> int:
 
     level = _load(args.level)
     if level is None:
-        return 1
+        return 2
+    width, height = args.size
     if args.sweep is not None:
+        from simulator.launch import resolve_model
         from simulator.sweep import sweep
 
         lo, hi, step = args.sweep
-        found = sweep(level, lo, hi, step)
-        print(json.dumps({"level": str(args.level), "won": found["won"],
-                          "direct": found["direct"], "shots": found["shots"]}))
+        model = resolve_model(args.launch_model)
+        found = sweep(level, lo, hi, step, model=model, width=width, height=height)
+        print(json.dumps({"level": str(args.level), "launch_model": model.name,
+                          "won": found["won"], "direct": found["direct"],
+                          "shots": found["shots"]}))
         return 0
     if args.out is None:
         log.error("--shot needs --out DIR")
         return 2
     angle, tap = args.shot
-    backend = SimulatorBackend([level], width=args.width, height=args.height)
+    backend = SimulatorBackend([level], width=width, height=height,
+                               launch_model=args.launch_model)
     args.out.mkdir(parents=True, exist_ok=True)
     frames: list[Path] = []
 

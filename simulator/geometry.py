@@ -2,7 +2,8 @@
 
 Frame: world units, y up, origin at the object's position in the level file (the sprite
 centre), rotation 0. Polygons are counter-clockwise outlines. The hollow shapes (SquareHole,
-TriangleHole) collide as their solid outline: the holes are smaller than every bird.
+TriangleHole) collide as the convex pieces of :func:`convex_parts`, around their holes (the
+NOV prefabs' second collider path: a 0.46-unit square hole, a small triangular one).
 
 >>> local_outline("RectFat")
 ((-0.425, -0.215), (0.425, -0.215), (0.425, 0.215), (-0.425, 0.215))
@@ -17,9 +18,8 @@ from __future__ import annotations
 import math
 
 __all__ = [
-    "BLOCK_SIZES", "box", "circle_outline", "circle_radius", "flat_polygon", "local_outline",
-    "rotate_exact",
-    "transform",
+    "BLOCK_SIZES", "box", "circle_outline", "circle_radius", "convex_parts", "flat_polygon",
+    "local_outline", "rotate_exact", "scaled", "transform",
 ]
 
 #: Nominal (width, height) of every block type, world units.
@@ -64,6 +64,42 @@ def local_outline(block_type: str) -> tuple[tuple[float, float], ...]:
         return ((-0.42, -0.42), (0.42, -0.42), (0.42, -0.265), (0.04, 0.42), (-0.04, 0.42),
                 (-0.42, -0.265))
     return box(w, h)
+
+
+#: The hole of a SquareHole: a square of this half-width (NOV path, about ±0.23).
+SQUARE_HOLE_HALF = 0.23
+#: The hole of a TriangleHole: apex, bottom right, bottom left (NOV path, rounded).
+TRIANGLE_HOLE = ((0.013, 0.117), (0.13, -0.19), (-0.12, -0.183))
+
+
+def convex_parts(block_type: str) -> tuple[tuple[tuple[float, float], ...], ...]:
+    """The convex CCW polygons a polygonal block collides as: its outline, or for the hollow
+    types the pieces around the hole (4 for SquareHole, 3 for TriangleHole).
+
+    >>> [len(convex_parts(t)) for t in ("SquareHole", "TriangleHole", "RectFat")]
+    [4, 3, 1]
+    """
+    if block_type == "SquareHole":
+        o, i = BLOCK_SIZES["SquareHole"][0] / 2, SQUARE_HOLE_HALF
+        return (((-o, -o), (o, -o), (o, -i), (-o, -i)), ((-o, i), (o, i), (o, o), (-o, o)),
+                ((-o, -i), (-i, -i), (-i, i), (-o, i)), ((i, -i), (o, -i), (o, i), (i, i)))
+    if block_type == "TriangleHole":
+        p1, p2, p3, p4, p5, p6 = local_outline("TriangleHole")
+        a, b, c = TRIANGLE_HOLE
+        return ((p1, p2, b, c), (p2, p3, p4, a, b), (p4, p5, p6, p1, c, a))
+    return (local_outline(block_type),)
+
+
+def scaled(points: tuple[tuple[float, float], ...], sx: float,
+           sy: float) -> tuple[tuple[float, float], ...]:
+    """Scale ``points`` by (sx, sy) about the origin; a mirror (sx·sy < 0) reverses the order
+    so that outlines stay counter-clockwise.
+
+    >>> scaled(((0.0, 0.0), (1.0, 0.0), (0.0, 1.0)), -1.0, 1.0)
+    ((0.0, 1.0), (-1.0, 0.0), (0.0, 0.0))
+    """
+    out = tuple((px * sx + 0.0, py * sy + 0.0) for px, py in points)
+    return out[::-1] if sx * sy < 0 else out
 
 
 def flat_polygon(width: float, height: float, sides: int) -> tuple[tuple[float, float], ...]:

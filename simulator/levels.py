@@ -1,14 +1,21 @@
 """Science Birds level files: a tolerant reader and the frozen :class:`Level` it builds.
 
 Frame: world units, origin at the level centre, y up; the ground surface is at y = −3.5.
-Rotations are degrees counter-clockwise (Unity Euler z), as in the files.
+Rotations are degrees counter-clockwise (Unity Euler z), as in the files; ``scaleX`` /
+``scaleY`` scale an object in its own frame before the rotation, a negative one mirroring it
+(Unity's transform).
 
 The files are not well-formed XML (science-birds.md §1.1): they claim ``encoding="utf-16"`` but
 are ASCII, leave ``<Camera>``, ``<Score>`` and ``<Slingshot>`` unclosed and write ``width ="2"``.
 Like Unity's forward-only reader we scan the tags with a regular expression and ignore closing
-tags. Any problem (unknown element, material typo, bad number, missing attribute, truncated
+tags. The scan takes linear time on any input (possessive quantifiers, comments found with
+``str.find``) and files above :data:`MAX_LEVEL_BYTES` are refused.
+
+Any problem (unknown element, material typo, bad or absurd number, missing attribute, truncated
 file) raises :class:`LevelError` naming the file, line and element; a half-built level is never
-returned.
+returned. What a real level may hold that the simulator does not model (SAIL-ON novelty
+elements such as ``<ExternalAgent>``, attributes it does not use) is kept in
+:attr:`Level.ignored` and reported by :func:`load_level` in one log line.
 
 >>> level = parse_level('''<Level width="2"><Camera x="0" y="2" minWidth="20" maxWidth="30">
 ... <Birds><Bird type="BirdRed"/></Birds><Slingshot x="-8" y="-2.5"><GameObjects>
@@ -24,16 +31,19 @@ returned.
 from __future__ import annotations
 
 import bisect
+import logging
 import math
 import re
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 
 __all__ = [
     "BIRD_TYPES",
     "BLOCK_TYPES",
     "MATERIALS",
+    "MAX_LEVEL_BYTES",
     "PIG_TYPES",
     "SCREEN_WIDTH_UNITS",
     "Block",
@@ -49,6 +59,8 @@ __all__ = [
     "parse_level",
 ]
 
+log = logging.getLogger(__name__)
+
 BIRD_TYPES = ("BirdRed", "BirdBlue", "BirdYellow", "BirdBlack", "BirdWhite")
 PIG_TYPES = ("BasicSmall", "BasicMedium", "BasicBig")
 BLOCK_TYPES = (
@@ -58,6 +70,15 @@ BLOCK_TYPES = (
 MATERIALS = ("wood", "ice", "stone")
 #: World units covered by one landscape tile; the level is ``width`` tiles wide.
 SCREEN_WIDTH_UNITS = 17.5
+#: The largest level file read (bytes); real levels are a few kB to 60 kB.
+MAX_LEVEL_BYTES = 2 * 1024 * 1024
+#: Sane bounds (world units): positions within this of the origin, level width in tiles,
+#: camera widths, and the magnitude of a scale factor.
+COORD_LIMIT = 1000.0
+MAX_WIDTH_TILES = 100
+CAMERA_WIDTH_RANGE = (1.0, 1000.0)
+SCALE_RANGE = (1e-3, 100.0)
+MAX_ROTATION_DEG = 1e6
 
 
 class LevelError(ValueError):
@@ -70,15 +91,28 @@ class LevelError(ValueError):
         super().__init__(f"{where}:{what} {problem}")
 
 
-def _check_finite(name: str, value: float) -> None:
+def _check_finite(name: str, value: float, limit: float = COORD_LIMIT) -> None:
     if not math.isfinite(value):
         raise ValueError(f"{name} must be finite, got {value!r}")
+    if abs(value) > limit:
+        raise ValueError(f"{name} must be within ±{limit:g}, got {value!r}")
 
 
 def _check_finite_fields(obj: object, *names: str) -> None:
-    """Every named attribute of ``obj`` is a finite number (the checks of ``__post_init__``)."""
+    """Every named attribute of ``obj`` is a finite number within :data:`COORD_LIMIT`."""
     for name in names:
         _check_finite(name, getattr(obj, name))
+
+
+def _check_rotation(value: float) -> None:
+    _check_finite("rotation", value, MAX_ROTATION_DEG)
+
+
+def _check_scales(sx: float, sy: float) -> None:
+    lo, hi = SCALE_RANGE
+    for name, v in (("scaleX", sx), ("scaleY", sy)):
+        if not (math.isfinite(v) and lo <= abs(v) <= hi):
+            raise ValueError(f"{name} must be ±{lo:g} to ±{hi:g} (negative mirrors), got {v!r}")
 
 
 def _check_one_of(what: str, value: str, choices: tuple[str, ...]) -> None:
@@ -97,17 +131,19 @@ class Camera:
 
     def __post_init__(self) -> None:
         _check_finite_fields(self, "x", "y", "min_width", "max_width")
-        if not 0 < self.min_width <= self.max_width:
+        lo, hi = CAMERA_WIDTH_RANGE
+        if not lo <= self.min_width <= self.max_width <= hi:
             raise ValueError(
-                f"camera widths must satisfy 0 < minWidth <= maxWidth, got "
-                f"{self.min_width} and {self.max_width}"
+                f"camera widths must satisfy {lo:g} <= minWidth <= maxWidth <= {hi:g} units, "
+                f"got {self.min_width!r} and {self.max_width!r}"
             )
 
 
 @dataclass(frozen=True)
 class Block:
     """A block: ``type`` in :data:`BLOCK_TYPES`, ``material`` in :data:`MATERIALS`, centre
-    (x, y) world units, ``rotation`` degrees CCW; ``line`` is where it stands in the file."""
+    (x, y) world units, ``rotation`` degrees CCW, ``scale_x``/``scale_y`` (negative mirrors);
+    ``line`` is where it stands in the file."""
 
     type: str
     material: str
@@ -115,45 +151,58 @@ class Block:
     y: float
     rotation: float = 0.0
     line: int = 0
+    scale_x: float = 1.0
+    scale_y: float = 1.0
 
     def __post_init__(self) -> None:
         _check_one_of("block type", self.type, BLOCK_TYPES)
         _check_one_of("material", self.material, MATERIALS)
-        _check_finite_fields(self, "x", "y", "rotation")
+        _check_finite_fields(self, "x", "y")
+        _check_rotation(self.rotation)
+        _check_scales(self.scale_x, self.scale_y)
 
 
 @dataclass(frozen=True)
 class Pig:
-    """A pig: ``type`` in :data:`PIG_TYPES`, centre (x, y) world units, rotation degrees CCW."""
+    """A pig: ``type`` in :data:`PIG_TYPES`, centre (x, y) world units, rotation degrees CCW,
+    scales as :class:`Block`."""
 
     type: str
     x: float
     y: float
     rotation: float = 0.0
     line: int = 0
+    scale_x: float = 1.0
+    scale_y: float = 1.0
 
     def __post_init__(self) -> None:
         _check_one_of("pig type", self.type, PIG_TYPES)
-        _check_finite_fields(self, "x", "y", "rotation")
+        _check_finite_fields(self, "x", "y")
+        _check_rotation(self.rotation)
+        _check_scales(self.scale_x, self.scale_y)
 
 
 @dataclass(frozen=True)
 class TNT:
-    """A TNT box: centre (x, y) world units, rotation degrees CCW."""
+    """A TNT box: centre (x, y) world units, rotation degrees CCW, scales as :class:`Block`."""
 
     x: float
     y: float
     rotation: float = 0.0
     line: int = 0
+    scale_x: float = 1.0
+    scale_y: float = 1.0
 
     def __post_init__(self) -> None:
-        _check_finite_fields(self, "x", "y", "rotation")
+        _check_finite_fields(self, "x", "y")
+        _check_rotation(self.rotation)
+        _check_scales(self.scale_x, self.scale_y)
 
 
 @dataclass(frozen=True)
 class Platform:
-    """An immovable platform: a 0.64-unit square scaled by (scale_x, scale_y), centre (x, y)
-    world units, rotation degrees CCW."""
+    """An immovable platform: a 0.64-unit square scaled by (scale_x, scale_y) (negative
+    mirrors), centre (x, y) world units, rotation degrees CCW."""
 
     x: float
     y: float
@@ -163,9 +212,9 @@ class Platform:
     line: int = 0
 
     def __post_init__(self) -> None:
-        _check_finite_fields(self, "x", "y", "rotation", "scale_x", "scale_y")
-        if self.scale_x <= 0 or self.scale_y <= 0:
-            raise ValueError(f"scaleX and scaleY must be > 0, got {self.scale_x}, {self.scale_y}")
+        _check_finite_fields(self, "x", "y")
+        _check_rotation(self.rotation)
+        _check_scales(self.scale_x, self.scale_y)
 
 
 @dataclass(frozen=True)
@@ -174,7 +223,8 @@ class Level:
 
     ``width`` is the number of 17.5-unit landscape tiles; ``birds`` the bird types in shooting
     order; ``slingshot`` the sling position (x, y); ``high_score`` the ``<Score highScore>``
-    value or None; ``source`` the file it came from.
+    value or None; ``source`` the file it came from; ``ignored`` one note per element or
+    attribute of the file that the simulator does not model.
     """
 
     width: int
@@ -187,10 +237,11 @@ class Level:
     platforms: tuple[Platform, ...] = ()
     high_score: int | None = None
     source: str = "<string>"
+    ignored: tuple[str, ...] = field(default=(), compare=False)
 
     def __post_init__(self) -> None:
-        if self.width < 1:
-            raise ValueError(f"level width must be >= 1, got {self.width}")
+        if not 1 <= self.width <= MAX_WIDTH_TILES:
+            raise ValueError(f"level width must be 1 to {MAX_WIDTH_TILES}, got {self.width}")
         if not self.birds:
             raise ValueError("a level needs at least one bird")
         for bird in self.birds:
@@ -209,12 +260,21 @@ class Level:
         return Path(self.source).stem if self.source != "<string>" else self.source
 
 
-_TAG = re.compile(r"<\s*(/)?\s*([A-Za-z_?][\w.:-]*)([^<>]*?)(/?)\s*>", re.S)
-_ATTR = re.compile(r"""([A-Za-z_][\w.:-]*)\s*=\s*(?:"([^"]*)"|'([^']*)')""")
-_COMMENT = re.compile(r"<!--.*?-->", re.S)
+# Possessive quantifiers (Python 3.11) keep every scan linear: nothing is retried.
+_TAG = re.compile(r"<\s*+(/)?\s*+([A-Za-z_?][\w.:-]*+)([^<>]*+)>")
+_ATTR = re.compile(r"""(?<![\w.:-])([A-Za-z_][\w.:-]*+)\s*+=\s*+(?:"([^"]*+)"|'([^']*+)')""")
 _HEADER = {"?xml", "Level", "Camera", "Score", "ScenarioID", "Birds", "Bird", "Slingshot",
            "assetBundle", "GameObjects"}
 _OBJECTS = {"Block", "Pig", "TNT", "Platform"}
+#: Game objects of the SAIL-ON novelty builds that the simulator does not model.
+_NOT_SIMULATED = {"ExternalAgent", "Novelty"}
+#: The attributes each element may carry (anything else is noted as ignored).
+_KNOWN_ATTRS: dict[str, set[str]] = {
+    "Level": {"width"}, "Camera": {"x", "y", "minWidth", "maxWidth"},
+    "Score": {"highScore"}, "ScenarioID": {"scenarioID"}, "Birds": set(), "Bird": {"type"},
+    "Slingshot": {"x", "y"}, "assetBundle": {"path"}, "GameObjects": set(),
+    **{k: {"type", "material", "x", "y", "rotation", "scaleX", "scaleY"} for k in _OBJECTS},
+}
 
 
 class _Reader:
@@ -242,9 +302,9 @@ class _Reader:
         try:
             value = float(raw.strip())
         except ValueError:
-            raise self.error(f"attribute {key}={raw!r} is not a number") from None
+            raise self.error(f"attribute {key}={raw[:40]!r} is not a number") from None
         if not math.isfinite(value):
-            raise self.error(f"attribute {key}={raw!r} is not a finite number")
+            raise self.error(f"attribute {key}={raw[:40]!r} is not a finite number")
         return value
 
     def integer(self, key: str, default: int | None = None) -> int:
@@ -266,21 +326,169 @@ def _decode(data: bytes, source: str) -> str:
         raise LevelError(source, None, None, f"not ASCII/UTF-8 text: {exc}") from None
 
 
+def _blank_comments(text: str, source: str, line_of) -> str:
+    """``text`` with every ``<!-- … -->`` replaced by spaces (newlines kept), in linear time."""
+    out: list[str] = []
+    pos = 0
+    while True:
+        start = text.find("<!--", pos)
+        if start < 0:
+            out.append(text[pos:])
+            return "".join(out)
+        end = text.find("-->", start + 4)
+        if end < 0:
+            raise LevelError(source, line_of(start), None, "truncated file: unclosed <!-- comment")
+        out.append(text[pos:start])
+        out.append(re.sub(r"[^\n]", " ", text[start:end + 3]))
+        pos = end + 3
+
+
+@dataclass
+class _State:
+    """What the scan has read so far (internal)."""
+
+    width: int | None = None
+    camera: Camera | None = None
+    sling: tuple[float, float] | None = None
+    high: int | None = None
+    birds: list[str] = field(default_factory=list)
+    blocks: list[Block] = field(default_factory=list)
+    pigs: list[Pig] = field(default_factory=list)
+    tnts: list[TNT] = field(default_factory=list)
+    platforms: list[Platform] = field(default_factory=list)
+    ignored: list[str] = field(default_factory=list)
+    seen_level: bool = False
+    in_objects: bool = False
+    objects_closed: bool = False
+    level_closed: bool = False
+
+
+def _attributes(body: str, source: str, line: int, name: str) -> dict[str, str]:
+    body = body.strip()
+    if body.endswith("/"):
+        body = body[:-1]
+    rest = _ATTR.sub(" ", body).strip()
+    if rest.endswith("?"):
+        rest = rest[:-1].strip()
+    if rest:
+        raise LevelError(source, line, name, f"malformed attributes near {rest[:40]!r}")
+    return {key: (v1 if v1 or not v2 else v2) for key, v1, v2 in _ATTR.findall(body)}
+
+
+def _game_object(st: _State, r: _Reader) -> None:
+    name = r.element
+    if name in _NOT_SIMULATED:
+        st.ignored.append(f"line {r.line}: <{name}> (a novelty object) is not simulated")
+        return
+    if name not in _OBJECTS:
+        raise r.error(f"unknown game object (expected one of {', '.join(sorted(_OBJECTS))})")
+    scales = (r.number("scaleX", 1.0), r.number("scaleY", 1.0))
+    rot = r.number("rotation", 0.0)
+    try:
+        if name == "Block":
+            st.blocks.append(_block(r, rot, scales))
+        elif name == "Pig":
+            st.pigs.append(Pig(r.text("type"), r.number("x"), r.number("y"), rot, r.line,
+                               *scales))
+        elif name == "TNT":
+            st.tnts.append(TNT(r.number("x"), r.number("y"), rot, r.line, *scales))
+        else:
+            st.platforms.append(Platform(r.number("x"), r.number("y"), rot, *scales, r.line))
+    except LevelError:
+        raise
+    except ValueError as exc:
+        raise r.error(str(exc)) from None
+
+
+def _header(st: _State, r: _Reader) -> None:
+    name = r.element
+    if name == "Camera":
+        try:
+            st.camera = Camera(r.number("x"), r.number("y"), r.number("minWidth"),
+                               r.number("maxWidth"))
+        except LevelError:
+            raise
+        except ValueError as exc:
+            raise r.error(str(exc)) from None
+    elif name == "Score":
+        st.high = r.integer("highScore", 0)
+    elif name == "Bird":
+        bird = r.text("type")
+        if bird not in BIRD_TYPES:
+            raise r.error(f"unknown bird type {bird!r} (expected one of {', '.join(BIRD_TYPES)})")
+        st.birds.append(bird)
+    elif name == "Slingshot":
+        try:
+            sling = (r.number("x"), r.number("y"))
+            for v in sling:
+                _check_finite("Slingshot x/y", v)
+        except LevelError:
+            raise
+        except ValueError as exc:
+            raise r.error(str(exc)) from None
+        st.sling = sling
+    elif name == "GameObjects":
+        if st.objects_closed:
+            raise r.error("a second <GameObjects> section")
+        st.in_objects = True
+    elif name not in _HEADER:
+        raise r.error("unknown element")
+
+
+def _element(st: _State, r: _Reader) -> None:
+    """One opening tag (name and attributes read) of the scan."""
+    if st.level_closed:
+        raise r.error("element after </Level>")
+    unknown = sorted(set(r.attrs) - _KNOWN_ATTRS.get(r.element, set(r.attrs)))
+    if unknown and r.element not in _NOT_SIMULATED:
+        st.ignored.append(f"line {r.line}: <{r.element}> attribute(s) {', '.join(unknown)} "
+                          "not simulated")
+    if r.element == "Level":
+        st.seen_level = True
+        st.width = r.integer("width", 1)
+        if not 1 <= st.width <= MAX_WIDTH_TILES:
+            raise r.error(f"width must be 1 to {MAX_WIDTH_TILES} tiles, got {st.width}")
+    elif not st.seen_level:
+        raise r.error("element before <Level>")
+    elif st.in_objects:
+        _game_object(st, r)
+    else:
+        _header(st, r)
+
+
+def _finish(st: _State, source: str, last_line: int) -> Level:
+    if not st.seen_level:
+        raise LevelError(source, None, "Level", "no <Level> element (not a level file?)")
+    if not st.level_closed:
+        raise LevelError(source, last_line, "Level", "truncated file: no closing </Level>")
+    if not st.objects_closed:
+        raise LevelError(source, last_line, "GameObjects", "missing or unclosed section")
+    if st.camera is None:
+        raise LevelError(source, None, "Camera", "missing element")
+    if st.sling is None:
+        raise LevelError(source, None, "Slingshot", "missing element")
+    if not st.birds:
+        raise LevelError(source, None, "Birds", "no <Bird> in the level")
+    return Level(
+        width=st.width or 1, camera=st.camera, birds=tuple(st.birds), slingshot=st.sling,
+        blocks=tuple(st.blocks), pigs=tuple(st.pigs), tnt=tuple(st.tnts),
+        platforms=tuple(st.platforms), high_score=st.high, source=source,
+        ignored=tuple(st.ignored),
+    )
+
+
 def parse_level(text: str, source: str = "<string>") -> Level:
     """Parse level XML text into a :class:`Level`; ``source`` names it in error messages."""
-    text = _COMMENT.sub(lambda m: re.sub(r"[^\n]", " ", m.group()), text)
+    if len(text) > MAX_LEVEL_BYTES:
+        raise LevelError(source, None, None, f"{len(text)} characters: more than a level may "
+                         f"hold ({MAX_LEVEL_BYTES} bytes)")
     newlines = [i for i, ch in enumerate(text) if ch == "\n"]
 
     def line_of(pos: int) -> int:
         return bisect.bisect_right(newlines, pos - 1) + 1
 
-    state = {"width": None, "camera": None, "sling": None, "high": None}
-    birds: list[str] = []
-    blocks: list[Block] = []
-    pigs: list[Pig] = []
-    tnts: list[TNT] = []
-    platforms: list[Platform] = []
-    seen_level = in_objects = objects_closed = level_closed = False
+    text = _blank_comments(text, source, line_of)
+    st = _State()
     pos = 0
     for m in _TAG.finditer(text):
         gap = text[pos:m.start()]
@@ -288,106 +496,26 @@ def parse_level(text: str, source: str = "<string>") -> Level:
             bad = pos + max(gap.find("<"), gap.find(">"))
             raise LevelError(source, line_of(bad), None, f"malformed tag near {gap.strip()[:40]!r}")
         pos = m.end()
-        closing, name, body, _ = m.groups()
-        line = line_of(m.start())
+        closing, name, body = m.groups()
         if closing:
             if name == "GameObjects":
-                in_objects, objects_closed = False, True
+                st.in_objects, st.objects_closed = False, True
             elif name == "Level":
-                level_closed = True
+                st.level_closed = True
             continue
         if name.startswith("?"):
             continue
-        attrs: dict[str, str] = {}
-        rest = _ATTR.sub(" ", body).strip()
-        if rest.endswith("?"):
-            rest = rest[:-1].strip()
-        if rest:
-            raise LevelError(source, line, name, f"malformed attributes near {rest[:40]!r}")
-        for key, v1, v2 in _ATTR.findall(body):
-            attrs[key] = v1 if v1 or not v2 else v2
-        r = _Reader(source, line, name, attrs)
-        if level_closed:
-            raise r.error("element after </Level>")
-        if name == "Level":
-            seen_level = True
-            state["width"] = r.integer("width", 1)
-            if state["width"] < 1:
-                raise r.error(f"width must be >= 1, got {state['width']}")
-        elif not seen_level:
-            raise r.error("element before <Level>")
-        elif in_objects:
-            if name not in _OBJECTS:
-                raise r.error(
-                    f"unknown game object (expected one of {', '.join(sorted(_OBJECTS))})"
-                )
-            try:
-                if name == "Block":
-                    blocks.append(_block(r))
-                elif name == "Pig":
-                    pigs.append(Pig(r.text("type"), r.number("x"), r.number("y"),
-                                    r.number("rotation", 0.0), line))
-                elif name == "TNT":
-                    tnts.append(TNT(r.number("x"), r.number("y"), r.number("rotation", 0.0), line))
-                else:
-                    platforms.append(Platform(r.number("x"), r.number("y"),
-                                              r.number("rotation", 0.0), r.number("scaleX", 1.0),
-                                              r.number("scaleY", 1.0), line))
-            except ValueError as exc:
-                if isinstance(exc, LevelError):
-                    raise
-                raise r.error(str(exc)) from None
-        elif name == "Camera":
-            try:
-                state["camera"] = Camera(r.number("x"), r.number("y"), r.number("minWidth"),
-                                         r.number("maxWidth"))
-            except LevelError:
-                raise
-            except ValueError as exc:
-                raise r.error(str(exc)) from None
-        elif name == "Score":
-            state["high"] = r.integer("highScore", 0)
-        elif name == "Bird":
-            bird = r.text("type")
-            if bird not in BIRD_TYPES:
-                raise r.error(
-                    f"unknown bird type {bird!r} (expected one of {', '.join(BIRD_TYPES)})"
-                )
-            birds.append(bird)
-        elif name == "Slingshot":
-            state["sling"] = (r.number("x"), r.number("y"))
-        elif name == "GameObjects":
-            if objects_closed:
-                raise r.error("a second <GameObjects> section")
-            in_objects = True
-        elif name in _HEADER:
-            continue
-        else:
-            raise r.error("unknown element")
+        line = line_of(m.start())
+        _element(st, _Reader(source, line, name, _attributes(body, source, line, name)))
     tail = text[pos:]
-    if "<" in tail:
-        raise LevelError(source, line_of(pos + tail.find("<")), None,
+    if "<" in tail or ">" in tail:
+        bad = pos + max(tail.find("<"), tail.find(">"))
+        raise LevelError(source, line_of(bad), None,
                          f"truncated file: unterminated tag {tail.strip()[:40]!r}")
-    if not seen_level:
-        raise LevelError(source, None, "Level", "no <Level> element (not a level file?)")
-    if not level_closed:
-        last = line_of(len(text))
-        raise LevelError(source, last, "Level", "truncated file: no closing </Level>")
-    if not objects_closed:
-        raise LevelError(source, line_of(len(text)), "GameObjects", "missing or unclosed section")
-    for key, element in (("camera", "Camera"), ("sling", "Slingshot")):
-        if state[key] is None:
-            raise LevelError(source, None, element, "missing element")
-    if not birds:
-        raise LevelError(source, None, "Birds", "no <Bird> in the level")
-    return Level(
-        width=state["width"], camera=state["camera"], birds=tuple(birds),
-        slingshot=state["sling"], blocks=tuple(blocks), pigs=tuple(pigs), tnt=tuple(tnts),
-        platforms=tuple(platforms), high_score=state["high"], source=source,
-    )
+    return _finish(st, source, line_of(len(text)))
 
 
-def _block(r: _Reader) -> Block:
+def _block(r: _Reader, rotation: float, scales: tuple[float, float]) -> Block:
     kind = r.text("type")
     if kind not in BLOCK_TYPES:
         raise r.error(f"unknown block type {kind!r} (expected one of {', '.join(BLOCK_TYPES)})")
@@ -396,26 +524,34 @@ def _block(r: _Reader) -> Block:
         raise r.error(
             f"unknown material {r.attrs['material']!r} (expected one of {', '.join(MATERIALS)})"
         )
-    return Block(kind, material, r.number("x"), r.number("y"), r.number("rotation", 0.0), r.line)
+    return Block(kind, material, r.number("x"), r.number("y"), rotation, r.line, *scales)
 
 
 def load_level(path: str | Path) -> Level:
-    """Read one level file; raises :class:`LevelError` (also for an unreadable file)."""
+    """Read one level file; raises :class:`LevelError` (also for an unreadable or oversized
+    file). What the file holds that is not simulated is logged in one warning line."""
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_LEVEL_BYTES:
+            raise LevelError(str(path), None, None, f"{size} bytes: more than a level may hold "
+                             f"({MAX_LEVEL_BYTES} bytes)")
         data = path.read_bytes()
     except OSError as exc:
         raise LevelError(str(path), None, None, f"cannot read: {exc.strerror or exc}") from None
-    return parse_level(_decode(data, str(path)), source=str(path))
+    level = parse_level(_decode(data, str(path)), source=str(path))
+    if level.ignored:
+        log.warning("%s: not simulated: %s", path, "; ".join(level.ignored[:5])
+                    + (f"; … {len(level.ignored) - 5} more" if len(level.ignored) > 5 else ""))
+    return level
 
 
 def load_levels(paths: Iterable[str | Path] | str | Path) -> list[Level]:
     """Read level files and folders (a folder gives its ``*.xml`` sorted by name), in order."""
-    if isinstance(paths, str | Path):
-        paths = [paths]
+    items = [paths] if isinstance(paths, str | Path) else list(paths)
     levels: list[Level] = []
-    for item in paths:
-        item = Path(item)
+    for entry in items:
+        item = Path(entry)
         if item.is_dir():
             files = sorted(item.glob("*.xml"), key=lambda p: p.name)
             if not files:
@@ -426,7 +562,13 @@ def load_levels(paths: Iterable[str | Path] | str | Path) -> list[Level]:
     return levels
 
 
+#: Where the bundled levels live inside the package.
+BUNDLED_LEVELS = ("simulator", "data", "levels")
+
+
 def bundled_level_paths() -> list[Path]:
-    """The project's own levels: ``fixtures/levels/*.xml`` of the repository, sorted by name."""
-    folder = Path(__file__).resolve().parents[1] / "fixtures" / "levels"
-    return sorted(folder.glob("*.xml"), key=lambda p: p.name)
+    """The project's own levels (package data ``simulator/data/levels/*.xml``, found through
+    the package, also in a non-editable install), sorted by name."""
+    folder = resources.files(BUNDLED_LEVELS[0]).joinpath(*BUNDLED_LEVELS[1:])
+    return sorted((Path(str(p)) for p in folder.iterdir() if p.name.endswith(".xml")),
+                  key=lambda p: p.name)

@@ -1,18 +1,18 @@
 """Verify a level by brute force: shoot every launch angle of a range and record what kills.
 
-For each launch angle (degrees CCW from +x, y up: the drag direction of the AIBirds model, the
-release point of ``game.launch.aibirds2014.release_point``) a fresh world is loaded and settled as
-the backend does, one bird is launched, and the world runs until the level is won or the scene
+For each launch angle (degrees CCW from +x, y up: the drag direction, turned into a release
+point by the chosen launch model's ``release_point``) a fresh world is loaded and settled as the
+backend does, one bird is launched, and the world runs until the level is won or the scene
 rests. A kill is *direct* when the first pig dies no later than two steps after the bird first
 leaves its free parabola (the recorded flight is compared with the exact free flight of the
-integrator, ``p0 + v0·t + g·t²/2`` at the substep times), i.e. nothing was touched before the
+integrator, ``p0 + v0·t + g·t²/2`` at the fixed-step times), i.e. nothing was touched before the
 pig: a behind-the-corner level must have kills and no direct ones.
 
 >>> from simulator.levels import parse_level
 >>> level = parse_level('''<Level width="2"><Camera x="0" y="2" minWidth="20" maxWidth="30">
 ... <Birds><Bird type="BirdRed"/></Birds><Slingshot x="-8" y="-2.5"><GameObjects>
 ... <Pig type="BasicSmall" x="3" y="-3.265" /></GameObjects></Level>''')
->>> r = shoot_angle(level, 6.1)
+>>> r = shoot_angle(level, 6.1, model="aibirds2014")
 >>> r.won, r.direct
 (True, True)
 >>> merge_ranges([1.0, 1.1, 1.2, 2.0], 0.1)
@@ -26,6 +26,18 @@ from collections.abc import Iterable
 from dataclasses import dataclass, replace
 
 import numpy as np
+
+from game.camera import sling_box
+from game.launch.aibirds2014 import reference_point
+from game.launch.base import LaunchModel
+from game.launch.sciencebirds import ScienceBirds
+from protocol.backend import Shot
+from simulator.backend import launch_bird, settle
+from simulator.launch import plan_launch, resolve_model
+from simulator.levels import Level
+from simulator.params import PhysicsParams
+from simulator.view import camera_for
+from simulator.world import World
 
 #: A kill this soon (s) after the first deviation from the free parabola still counts direct.
 DIRECT_SLACK_S = 0.041
@@ -48,24 +60,23 @@ class AngleResult:
     score: int
 
 
-def shoot_angle(level: object, angle_deg: float, tap_ms: int = 0, width: int = 840,
-                height: int = 480, limit_s: float = 12.0) -> AngleResult:
-    """Load ``level`` fresh, settle it and shoot its first bird at ``angle_deg``."""
-    from game.camera import sling_box
-    from game.launch.aibirds2014 import reference_point, release_point
-    from protocol.backend import Shot
-    from simulator.backend import launch_bird, settle
-    from simulator.launch import plan_launch
-    from simulator.view import camera_for
-    from simulator.world import World
-
-    world = World(level)
+def shoot_angle(level: Level, angle_deg: float, tap_ms: int = 0, width: int = 840,
+                height: int = 480, limit_s: float = 12.0,
+                model: str | LaunchModel | None = None,
+                params: PhysicsParams | None = None) -> AngleResult:
+    """Load ``level`` fresh, settle it and shoot its first bird at ``angle_deg`` with the
+    launch model ``model`` (default: the simulator's)."""
+    chosen = resolve_model(model)
+    world = World(level, params)
+    if isinstance(chosen, ScienceBirds):
+        chosen = replace(chosen, dt=world.params.dt)
     settle(world)
     cam = camera_for(level, width, height)
     box = sling_box(cam, level.slingshot)
     fx, fy = (int(v) for v in reference_point(box))
-    rx, ry = release_point(box, angle_deg)
-    launch = plan_launch(Shot(fx, fy, rx - fx, ry - fy, 0, tap_ms), box, cam)
+    rx, ry = chosen.release_point(box, angle_deg)
+    launch = plan_launch(Shot(fx, fy, rx - fx, ry - fy, 0, tap_ms), box, cam, chosen,
+                         level.slingshot)
     if launch is None:
         raise ValueError(f"angle {angle_deg}: the model's release point launched nothing")
     launch_bird(world, launch)
@@ -75,14 +86,13 @@ def shoot_angle(level: object, angle_deg: float, tap_ms: int = 0, width: int = 8
         if world.outcome == "won" or world.is_stable():
             break
     traj = np.asarray(world.trajectory, dtype=np.float64).reshape(-1, 2)
-    sub = world.params.substeps
-    h = world.params.dt / sub
-    n = np.arange(len(traj)) * sub
+    dt = world.params.dt
+    n = np.arange(len(traj))
     p0 = np.asarray(traj[0]) if len(traj) else np.zeros(2)
     v0 = np.asarray(launch.velocity)
-    free = p0 + np.outer(n * h, v0) + np.outer(h * h * n * n / 2, [0.0, -launch.gravity])
+    free = p0 + np.outer(n * dt, v0) + np.outer(dt * dt * n * n / 2, [0.0, -launch.gravity])
     off = np.nonzero(np.hypot(*(traj - free).T) > CONTACT_TOLERANCE)[0]
-    contact = float(off[0] * world.params.dt) if len(off) else math.inf
+    contact = float(off[0] * dt) if len(off) else math.inf
     kills = [e.time - t0 for e in world.last_events if e.what == "killed"]
     first = min(kills) if kills else None
     return AngleResult(
@@ -103,8 +113,9 @@ def merge_ranges(angles: Iterable[float], step: float) -> list[tuple[float, floa
     return [(round(lo, 3), round(hi, 3)) for lo, hi in out]
 
 
-def sweep(level: object, lo: float, hi: float, step: float = 0.1,
-          bird: str | None = "BirdRed") -> dict:
+def sweep(level: Level, lo: float, hi: float, step: float = 0.1,
+          bird: str | None = "BirdRed", model: str | LaunchModel | None = None,
+          width: int = 840, height: int = 480) -> dict:
     """Shoot every angle lo, lo+step, … hi; ``bird`` replaces the level's birds (None keeps
     them). Returns {"won": ranges, "direct": ranges, "shots": n, "results": [AngleResult]}."""
     if step <= 0 or hi < lo:
@@ -112,7 +123,8 @@ def sweep(level: object, lo: float, hi: float, step: float = 0.1,
     if bird is not None:
         level = replace(level, birds=(bird,) * len(level.birds))
     n = int(round((hi - lo) / step)) + 1
-    results = [shoot_angle(level, round(lo + i * step, 6)) for i in range(n)]
+    results = [shoot_angle(level, round(lo + i * step, 6), width=width, height=height,
+                           model=model) for i in range(n)]
     return {
         "won": merge_ranges([r.angle for r in results if r.won], step),
         "direct": merge_ranges([r.angle for r in results if r.direct], step),

@@ -141,7 +141,7 @@ def test_lost_scores_and_levels(open_pig: SimulatorBackend) -> None:
     assert open_pig.load_level(0) and open_pig.current_level() == 1
     assert open_pig.number_of_levels() == 2
     assert open_pig.load_next_available_level() == 2
-    assert open_pig.set_simulation_speed(50) and not open_pig.set_simulation_speed(51)
+    assert open_pig.set_simulation_speed(100) and not open_pig.set_simulation_speed(101)
 
 
 def test_same_shot_same_outcome_bit_for_bit(open_pig: SimulatorBackend) -> None:
@@ -261,6 +261,6 @@ def test_sim_and_render_name_the_broken_line_and_exit_non_zero(tmp_path, caplog)
     for argv in (["render", str(bad), "-o", str(tmp_path / "x.png")],
                  ["sim", str(bad), "--shot", "30", "--out", str(tmp_path / "run")]):
         caplog.clear()
-        assert main(argv) == 1
+        assert main(argv) == 2
         assert f"{bad}:3: <Pgi> unknown game object" in caplog.text
     assert not (tmp_path / "x.png").exists() and not (tmp_path / "run").exists()

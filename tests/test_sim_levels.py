@@ -103,8 +103,21 @@ def test_bad_number_names_the_attribute(tmp_path: Path) -> None:
 
 
 def test_unknown_game_object(tmp_path: Path) -> None:
-    _, err = _broken(tmp_path, '<TNT type=""', '<Novelty type=""')
-    assert err.line == 14 and err.element == "Novelty" and "unknown game object" in str(err)
+    _, err = _broken(tmp_path, '<TNT type=""', '<Dragon type=""')
+    assert err.line == 14 and err.element == "Dragon" and "unknown game object" in str(err)
+
+
+def test_novelty_objects_and_unknown_attributes_are_reported_not_refused(tmp_path: Path,
+                                                                        caplog) -> None:
+    path = tmp_path / "novel.xml"
+    path.write_text(GOOD.replace('<TNT type=""', '<Novelty type="" forceMagnitude="3"')
+                    .replace('rotation="90" />', 'rotation="90" glow="1" />'))
+    level = load_level(path)
+    assert not level.tnt and len(level.blocks) == 2
+    assert level.ignored == ("line 11: <Block> attribute(s) glow not simulated",
+                             "line 14: <Novelty> (a novelty object) is not simulated")
+    assert f"{path}: not simulated: line 11" in caplog.text
+    assert len([r for r in caplog.records if r.levelname == "WARNING"]) == 1
 
 
 def test_unknown_block_and_bird_types(tmp_path: Path) -> None:
@@ -153,9 +166,9 @@ def test_load_levels_files_and_folders(tmp_path: Path) -> None:
         load_levels(tmp_path / "empty")
 
 
-def test_bundled_level_paths_are_the_repo_fixtures(repo_dir: Path) -> None:
+def test_bundled_level_paths_are_the_package_data(repo_dir: Path) -> None:
     paths = bundled_level_paths()
-    assert paths == sorted((repo_dir / "fixtures" / "levels").glob("*.xml"))
+    assert paths == sorted((repo_dir / "simulator" / "data" / "levels").glob("*.xml"))
     for level in load_levels(paths):
         assert level.pigs
 
@@ -173,4 +186,5 @@ def test_bundled_levels_each_carry_the_note_of_what_solves_them() -> None:
             assert "no direct shot" in notes, path.name
         else:
             assert "won by launch" in notes, path.name
-        assert f"cornershot sim fixtures/levels/{path.name} --sweep" in notes, path.name
+        assert f"cornershot sim simulator/data/levels/{path.name} --sweep" in notes, path.name
+        assert "sciencebirds" in notes and "aibirds2014" in notes, path.name

@@ -145,8 +145,8 @@ def test_planner_physics_default_is_the_mid_speed() -> None:
     v, g = planner_physics(SLING)
     assert g == 91.0
     assert v == pytest.approx(1.005 * 2.79 * 91)
-    v30, _ = planner_physics(SLING, 30.0)
-    assert v30 == pytest.approx(launch_speed(actual_to_launch(math.radians(30))) * 91)
+    v30, _ = planner_physics(SLING, 30.0)   # the table speed at the ACTUAL angle (official)
+    assert v30 == pytest.approx(launch_speed(math.radians(30)) * 91)
 
 
 def test_flight_parametric_matches_explicit() -> None:
@@ -168,28 +168,33 @@ def _trajectory_points(true_factor: float, launch_deg: float, step: float = 25.0
 
 @pytest.mark.parametrize("true_factor", [0.97, 1.0, 1.03])
 def test_calibration_recovers_a_known_scale_factor(true_factor: float) -> None:
+    # 58° and 37° launch angles fly actual angles in the same speed band (the official
+    # calibration looks the table speed up at the launch angle, the flight at the actual one)
     start = TrajectoryModel()
-    steep = start.calibrated(_trajectory_points(true_factor, 55.0), SLING, 55.0)
+    steep = start.calibrated(_trajectory_points(true_factor, 58.0), SLING, 58.0)
     assert steep.scale_factor == pytest.approx(true_factor, abs=1e-9)
-    mid = start.calibrated(_trajectory_points(true_factor, 35.0), SLING, 35.0)
+    mid = start.calibrated(_trajectory_points(true_factor, 37.0), SLING, 37.0)
     assert mid.scale_factor == pytest.approx(0.6 * true_factor + 0.4 * 1.005, abs=1e-9)
     flat = start.calibrated(_trajectory_points(true_factor, 15.0), SLING, 15.0)
     assert flat.scale_factor == 1.005
     # the launch angle is inferred from the fitted direction when not given
-    inferred = start.calibrated(_trajectory_points(true_factor, 55.0), SLING)
+    inferred = start.calibrated(_trajectory_points(true_factor, 58.0), SLING)
     assert inferred.scale_factor == pytest.approx(true_factor, abs=1e-6)
+    # where the bands differ, the official rule is biased by V(actual) / V(launch)
+    biased = start.calibrated(_trajectory_points(true_factor, 55.0), SLING, 55.0)
+    assert biased.scale_factor == pytest.approx(true_factor * 2.763 / 2.745, abs=1e-9)
 
 
 def test_calibration_from_pixel_rounded_points_is_close() -> None:
-    pts = [(round(x), round(y)) for x, y in _trajectory_points(1.03, 60.0, step=5.0)]
-    got = TrajectoryModel().calibrated(pts, SLING, 60.0).scale_factor
+    pts = [(round(x), round(y)) for x, y in _trajectory_points(1.03, 58.0, step=5.0)]
+    got = TrajectoryModel().calibrated(pts, SLING, 58.0).scale_factor
     assert got == pytest.approx(1.03, abs=0.003)
 
 
 def test_calibration_rejects_implausible_fits() -> None:
     model = TrajectoryModel()
     # a speed 20 % off is outside [0.9, 1.1]: kept
-    assert model.calibrated(_trajectory_points(1.25, 55.0), SLING, 55.0) is model
+    assert model.calibrated(_trajectory_points(1.25, 58.0), SLING, 58.0) is model
     # a straight line is not a parabola: kept
     assert model.calibrated([(300, 200), (400, 100), (500, 0)], SLING) is model
     with pytest.raises(TrajectoryError, match="at least 2"):
