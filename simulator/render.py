@@ -1,16 +1,19 @@
 """Screenshots of the simulated game: a world → an (H, W, 3) uint8 RGB image.
 
 The picture is what the fully zoomed-out Science Birds camera shows (../shared/science-birds.md
-§1.4; :mod:`game.camera`), flat-shaded in colours sampled from real AIBirds screenshots
-(../shared/screenshots/), so one vision pipeline serves both: pale-blue sky over a dark-blue
-ground with a green grass line, brown hills (static platforms are drawn as hills: immovable
-terrain), tan wood, light-blue ice, grey stone, green pigs, the five birds (red, yellow, blue,
-black, white), and the brown Y-shaped sling with the next bird in its pouch and the waiting birds
-on the ground to its left. Optional white trajectory dots.
+§1.4; :mod:`game.camera`). Two looks:
+
+* ``style="game"`` (the default): the Chrome game's look (:mod:`simulator.render_sprites`) —
+  banded sky over far hills, grass and speckled blue earth, textured and outlined blocks, the
+  tan TNT crate with its label, pigs and birds with their faces, the two-post sling with its
+  leather bands — drawn so that the official 2014 AIBirds vision finds the sling (its box is
+  exactly the launch model's box), the pigs and the birds (``tests/test_vision_official.py``);
+* ``style="flat"``: flat shading in :data:`PALETTE`, one colour (and an outline) per kind, for
+  debugging.
 
 Frames: shapes arrive in world units (y up) inside a :class:`simulator.view.SceneView` and are
-drawn in screen pixels (y down). Drawing uses OpenCV with 4 fractional bits (sub-pixel
-vertices), batched per colour; the sky and ground are cached per size and camera.
+drawn in screen pixels (y down), with 4 fractional bits (sub-pixel vertices); the background is
+cached per size and camera.
 """
 
 from __future__ import annotations
@@ -21,9 +24,12 @@ import cv2
 import numpy as np
 
 from game.camera import Camera
-from simulator.view import SceneView, queue_px, view_of
+from simulator import render_sprites as sprites
+from simulator.view import SceneView, Sprite, queue_px, view_of
+from simulator.world import World
 
-#: Colours (R, G, B) sampled from the real game's screenshots (medians of labelled regions).
+#: The flat look's colours (R, G, B), sampled from the real game's screenshots (medians of
+#: labelled regions). The ground truth's colour maps use them as each kind's representative.
 PALETTE: dict[str, tuple[int, int, int]] = {
     "sky_high": (148, 206, 222),
     "sky_low": (224, 240, 253),
@@ -54,22 +60,26 @@ PALETTE: dict[str, tuple[int, int, int]] = {
     "trajectory": (255, 255, 255),
 }
 
-_SHIFT = 4  # fractional bits for cv2 drawing coordinates
-_ONE = 1 << _SHIFT
+STYLES = ("game", "flat")
+
+_SHIFT = sprites.SHIFT
+_ONE = sprites.ONE
 
 #: Kinds drawn as filled polygons with a darker outline, in drawing order.
 _POLY_KINDS = ("platform", "wood", "ice", "stone", "tnt")
 _EDGE = {"platform": "hill_edge", "wood": "wood_edge", "ice": "ice_edge", "stone": "stone_edge",
          "tnt": "tnt_edge"}
 _FILL = {"platform": "hill"}
+_BIRD_KINDS = ("red", "yellow", "blue", "black", "white", "egg")
 
 
 class RenderError(ValueError):
-    """A render request with an impossible size or a world that cannot be drawn."""
+    """A render request with an impossible size, style or a world that cannot be drawn."""
 
 
+# ----------------------------------------------------------------------------- background
 @functools.lru_cache(maxsize=8)
-def _background(width: int, height: int, ground_row: int) -> np.ndarray:
+def _background_flat(width: int, height: int, ground_row: int) -> np.ndarray:
     """Sky (two bands blended over a few rows) and ground for one size and ground row."""
     img = np.empty((height, width, 3), np.uint8)
     rows = np.arange(height, dtype=np.float32)
@@ -90,19 +100,187 @@ def _background(width: int, height: int, ground_row: int) -> np.ndarray:
     return img
 
 
-def _fixed(points_px: np.ndarray) -> np.ndarray:
-    """Screen points (N, 2) float px → int32 fixed point for cv2 with ``_SHIFT`` bits.
+@functools.lru_cache(maxsize=8)
+def _background_game(width: int, height: int, ground_row: int) -> np.ndarray:
+    """The game look's background: sky bands, far hills, grass tufts, speckled earth."""
+    g = sprites.GAME
+    img = np.empty((height, width, 3), np.uint8)
+    img[:] = g["sky_0"]
+    band = max(1, int(round(0.035 * height)))
+    y = int(0.40 * height)
+    for k in range(1, 8):
+        img[y: y + band] = g[f"sky_{k}"]
+        y += band
+    img[y:] = g["sky_7"]
+    xs = np.arange(width)
+    crest = (0.78 * height + 0.025 * height * np.sin(xs / (0.09 * width))
+             + 0.012 * height * np.sin(xs / (0.031 * width) + 1.3)).astype(int)
+    rows = np.arange(height)[:, None]
+    img[rows >= crest[None, :]] = g["far_hills"]
+    g0 = min(max(ground_row, 0), height)
+    if g0 < height:
+        _earth(img, g0)
+    img.setflags(write=False)
+    return img
 
-    cv2 puts pixel centres at integer coordinates; a world edge at px = 10.0 is the boundary
-    between pixels 9 and 10, so shift by −0.5 px to cover exactly the pixels whose centres lie
-    inside the shape.
+
+def _earth(img: np.ndarray, g0: int) -> None:
+    """Blue earth from row g0 down (darkening with depth, lighter specks), a grass band on its
+    surface and short tufts just above it (in place)."""
+    g = sprites.GAME
+    height, width = img.shape[:2]
+    rows = np.arange(height - g0, dtype=np.float32)
+    depth = np.clip(rows / max(1.0, height - g0), 0.0, 1.0)[:, None]
+    earth = (1 - depth) * np.array(g["ground"], np.float32) + depth * np.array(
+        g["ground_deep"], np.float32)
+    img[g0:] = np.round(earth).astype(np.uint8)[:, None, :]
+    rng = np.random.default_rng(7)  # the same specks in every frame
+    n = int(width * (height - g0) / 60)
+    sy = rng.integers(g0 + 4, height, n)
+    sx = rng.integers(0, width, n)
+    img[sy, sx] = g["ground_speck"]
+    grass = max(2, int(round(height / 160)))
+    img[g0: g0 + grass] = g["grass_dark"]
+    img[g0: g0 + 1] = g["grass"]
+    tuft = max(1, int(round(height / 240)))
+    for x in range(int(rng.integers(0, 5)), width, 5):
+        hgt = int(rng.integers(1, tuft + 2))
+        img[max(0, g0 - hgt): g0, x] = g["grass_light"] if x % 3 else g["grass_dark"]
+
+
+# ---------------------------------------------------------------------------------- draw
+def _fixed_polygons(view: SceneView) -> list[tuple[Sprite, np.ndarray]]:
+    """Every polygon sprite with its outline in cv2 fixed point (one vectorised transform)."""
+    shaped = [(s, s.polygon) for s in view.sprites if s.polygon is not None]
+    if not shaped:
+        return []
+    sizes = np.cumsum([len(p) for _, p in shaped])[:-1]
+    allpts = sprites.fixed(view.camera.to_screen(np.concatenate([p for _, p in shaped])))
+    return list(zip([s for s, _ in shaped], np.split(allpts, sizes)))
+
+
+def _circle_px(view: SceneView, s: Sprite) -> tuple[float, float, float]:
+    """(cx, cy, r) continuous screen px of a circle sprite."""
+    if s.circle is None:
+        raise RenderError(f"{s.kind} sprite {s.ident} has no circle")
+    centre = view.camera.to_screen([s.circle[:2]])[0]
+    return float(centre[0]), float(centre[1]), float(s.circle[2] * view.camera.ppu)
+
+
+def _polygon_circle(view: SceneView, s: Sprite) -> tuple[float, float, float]:
+    """(cx, cy, r) px of the circle a polygon pig or bird is drawn as."""
+    if s.polygon is None:
+        raise RenderError(f"{s.kind} sprite {s.ident} has no polygon")
+    pts = view.camera.to_screen(s.polygon)
+    c = pts.mean(axis=0)
+    return float(c[0]), float(c[1]), float(np.hypot(*(pts - c).T).mean())
+
+
+def _draw_bodies_game(img: np.ndarray, view: SceneView) -> None:
+    """Platforms, blocks, TNT, pigs and birds in flight in the game look (in place)."""
+    polys = _fixed_polygons(view)
+    for kind in ("platform", "wood", "ice", "stone"):
+        for s, f in polys:
+            if s.kind == kind:
+                sprites.block(img, f, kind)
+        for s in view.sprites:
+            if s.kind == kind and s.circle is not None:
+                sprites.round_block(img, *_circle_px(view, s), kind)
+    for s, f in polys:
+        if s.kind == "tnt":
+            sprites.tnt(img, f)
+    for s in view.sprites:
+        if s.kind == "tnt" and s.circle is not None:
+            cx, cy, r = _circle_px(view, s)
+            square = np.array([[cx - r, cy - r], [cx + r, cy - r], [cx + r, cy + r],
+                               [cx - r, cy + r]])
+            sprites.tnt(img, sprites.fixed(square))
+    for s in view.sprites:
+        if s.kind == "pig" or s.kind in _BIRD_KINDS:
+            cx, cy, r = (_circle_px(view, s) if s.circle is not None
+                         else _polygon_circle(view, s))
+            if s.kind == "pig":
+                sprites.pig(img, cx, cy, r)
+            else:
+                sprites.bird(img, s.kind, cx, cy, r)
+
+
+def _draw_sling_game(img: np.ndarray, view: SceneView) -> None:
+    """The sling around the bird on it, then the queue of waiting birds (in place)."""
+    queue = queue_px(view)
+    if view.sling_box is not None:
+        sprites.sling_back(img, view.sling_box)
+    for kind, bx, by, r, on in queue:
+        if on:
+            sprites.bird(img, kind, bx, by, r)
+    if view.sling_box is not None:
+        sprites.sling_front(img, view.sling_box)
+    for kind, bx, by, r, on in queue:
+        if not on:
+            sprites.bird(img, kind, bx, by, r)
+
+
+def _trajectory(img: np.ndarray, view: SceneView, points: np.ndarray) -> None:
+    cam = view.camera
+    pts = cam.to_screen(points) - 0.5
+    dot = max(_ONE, int(round(0.06 * cam.ppu * _ONE)))
+    for p in np.round(pts * _ONE).astype(np.int64):
+        cv2.circle(img, (int(p[0]), int(p[1])), dot, PALETTE["trajectory"], thickness=-1,
+                   lineType=cv2.LINE_8, shift=_SHIFT)
+
+
+def draw_view(view: SceneView, trajectory: bool = True, style: str = "game") -> np.ndarray:
+    """Draw a :class:`SceneView` in ``style`` ("game" or "flat"); returns a new (H, W, 3) uint8
+    RGB array. ``trajectory`` draws the view's trajectory points (if any) as white dots."""
+    if style not in STYLES:
+        raise RenderError(f"style must be one of {STYLES}, got {style!r}")
+    cam = view.camera
+    background = (_background_game if style == "game" else _background_flat)(
+        cam.width, cam.height, cam.ground_row)
+    img = background.copy()
+    if style == "game":
+        _draw_bodies_game(img, view)
+    else:
+        _draw_bodies_flat(img, view)
+    # the landscape hides whatever lies below the ground surface, as in the game
+    g0 = max(0, min(cam.ground_row, cam.height))
+    img[g0:] = background[g0:]
+    if style == "game":
+        _draw_sling_game(img, view)
+    else:
+        _draw_sling_flat(img, view)
+    if trajectory and view.trajectory is not None and len(view.trajectory):
+        _trajectory(img, view, view.trajectory)
+    return img
+
+
+def render(world: World, width: int = 840, height: int = 480, trajectory: bool = True,
+           camera: Camera | None = None, style: str = "game") -> np.ndarray:
+    """Screenshot of ``world`` (a :class:`simulator.world.World`): (height, width, 3) uint8 RGB.
+
+    The camera is the level's, fully zoomed out (``camera`` overrides it); ``trajectory``
+    draws the dots of the last shot's flight when the world records them; ``style`` is "game"
+    (the real game's look) or "flat" (one colour per kind, for debugging).
     """
-    return np.round((points_px - 0.5) * _ONE).astype(np.int32)
+    if width < 16 or height < 16:
+        raise RenderError(f"screenshot size must be at least 16×16 px, got {width}×{height}")
+    return draw_view(view_of(world, width, height, camera=camera), trajectory=trajectory,
+                     style=style)
 
 
+def rendered_sling_box(world: World, width: int = 840,
+                       height: int = 480) -> tuple[int, int, int, int]:
+    """The sling box ``(x, y, w, h)`` (screen px, y down) that :func:`render` draws."""
+    box = view_of(world, width, height).sling_box
+    if box is None:
+        raise RenderError("the world has no slingshot")
+    return box
+
+
+# ------------------------------------------------------------------------------ flat look
 def draw_sling(img: np.ndarray, box: tuple[int, int, int, int]) -> None:
-    """Draw the Y-shaped sling filling exactly the pixels of ``box`` = (x, y, w, h) (columns
-    x … x+w−1, rows y … y+h−1, screen px), in place."""
+    """Draw the flat look's Y-shaped sling filling exactly the pixels of ``box`` = (x, y, w, h)
+    (columns x … x+w−1, rows y … y+h−1, screen px), in place."""
     x, y, w, h = box
     arm = max(2, int(round(0.3 * w)))
     stem = max(2, int(round(0.28 * w)))
@@ -123,8 +301,8 @@ def draw_sling(img: np.ndarray, box: tuple[int, int, int, int]) -> None:
     cv2.rectangle(img, (x + w - arm, y), (x + w - 1, y + band - 1), dark, thickness=-1)
 
 
-def _circle(img: np.ndarray, centre: np.ndarray, r_px: float, colour: tuple[int, int, int],
-            edge: tuple[int, int, int] | None) -> None:
+def _flat_circle(img: np.ndarray, centre: np.ndarray, r_px: float, colour: tuple[int, int, int],
+                 edge: tuple[int, int, int] | None) -> None:
     c = (int(round(centre[0] * _ONE)), int(round(centre[1] * _ONE)))
     r = max(_ONE, int(round(r_px * _ONE)))
     cv2.circle(img, c, r, colour, thickness=-1, lineType=cv2.LINE_8, shift=_SHIFT)
@@ -132,82 +310,41 @@ def _circle(img: np.ndarray, centre: np.ndarray, r_px: float, colour: tuple[int,
         cv2.circle(img, c, r, edge, thickness=1, lineType=cv2.LINE_8, shift=_SHIFT)
 
 
-def draw_view(view: SceneView, trajectory: bool = True) -> np.ndarray:
-    """Draw a :class:`SceneView`; returns a new (H, W, 3) uint8 RGB array.
-
-    ``trajectory`` draws the view's trajectory points (if it has any) as white dots.
-    """
-    cam = view.camera
-    img = _background(cam.width, cam.height, cam.ground_row).copy()
-    ppu = cam.ppu
-    # polygons: every vertex to screen fixed point in one vectorised pass, then per kind
-    shaped = [s for s in view.sprites if s.polygon is not None]
-    fixed: list[np.ndarray] = []
-    if shaped:
-        sizes = np.cumsum([len(s.polygon) for s in shaped])[:-1]
-        allpts = _fixed(cam.to_screen(np.concatenate([s.polygon for s in shaped])))
-        fixed = np.split(allpts, sizes)
+def _draw_bodies_flat(img: np.ndarray, view: SceneView) -> None:
+    """Every body in one flat colour per kind with a darker outline (in place)."""
+    polys = _fixed_polygons(view)
     for kind in _POLY_KINDS:
-        polys = [f for s, f in zip(shaped, fixed) if s.kind == kind]
-        if not polys:
+        mine = [f for s, f in polys if s.kind == kind]
+        if not mine:
             continue
         fill = PALETTE[_FILL.get(kind, kind)]
-        for poly in polys:  # one call per shape: fillPoly would leave overlaps even-odd empty
+        for poly in mine:  # one call per shape: fillPoly would leave overlaps even-odd empty
             cv2.fillConvexPoly(img, poly, fill, lineType=cv2.LINE_8, shift=_SHIFT)
-        cv2.polylines(img, polys, True, PALETTE[_EDGE[kind]], thickness=1, lineType=cv2.LINE_8,
+        cv2.polylines(img, mine, True, PALETTE[_EDGE[kind]], thickness=1, lineType=cv2.LINE_8,
                       shift=_SHIFT)
-    # circles given as circles (round blocks, pigs, birds)
-    for s in view.sprites:
+    ppu = view.camera.ppu
+    for s in view.sprites:  # circles given as circles (round blocks, pigs, birds)
         if s.circle is None:
             continue
-        centre = cam.to_screen([s.circle[:2]])[0] - 0.5
+        centre = view.camera.to_screen([s.circle[:2]])[0] - 0.5
+        r = s.circle[2] * ppu
         if s.kind == "pig":
-            _circle(img, centre, s.circle[2] * ppu, PALETTE["pig"], PALETTE["pig_edge"])
+            _flat_circle(img, centre, r, PALETTE["pig"], PALETTE["pig_edge"])
         elif s.kind in _EDGE:
-            _circle(img, centre, s.circle[2] * ppu, PALETTE[_FILL.get(s.kind, s.kind)],
-                    PALETTE[_EDGE[s.kind]])
+            _flat_circle(img, centre, r, PALETTE[_FILL.get(s.kind, s.kind)],
+                         PALETTE[_EDGE[s.kind]])
         else:
-            _circle(img, centre, s.circle[2] * ppu, PALETTE.get(s.kind, PALETTE["red"]),
-                    PALETTE["bird_edge"] if s.kind != "black" else None)
-    # polygons of pigs/birds (when the world gives polygons for them)
-    for s, f in zip(shaped, fixed):
+            _flat_circle(img, centre, r, PALETTE.get(s.kind, PALETTE["red"]),
+                         PALETTE["bird_edge"] if s.kind != "black" else None)
+    for s, f in polys:  # polygons of pigs/birds (when the world gives polygons for them)
         if s.kind not in _EDGE:
             cv2.fillConvexPoly(img, f, PALETTE.get(s.kind, PALETTE["pig"]), lineType=cv2.LINE_8,
                                shift=_SHIFT)
-    # the landscape hides whatever lies below the ground surface, as in the game
-    g0 = max(0, min(cam.ground_row, cam.height))
-    img[g0:] = _background(cam.width, cam.height, cam.ground_row)[g0:]
-    # the sling, its bird and the queue
+
+
+def _draw_sling_flat(img: np.ndarray, view: SceneView) -> None:
     if view.sling_box is not None:
         draw_sling(img, view.sling_box)
     for kind, bx, by, r, _ in queue_px(view):
-        _circle(img, np.array([bx - 0.5, by - 0.5]), r, PALETTE[kind],
-                PALETTE["bird_edge"] if kind != "black" else None)
-    if trajectory and view.trajectory is not None and len(view.trajectory):
-        pts = cam.to_screen(view.trajectory) - 0.5
-        dot = max(_ONE, int(round(0.06 * ppu * _ONE)))
-        for p in np.round(pts * _ONE).astype(np.int64):
-            cv2.circle(img, (int(p[0]), int(p[1])), dot, PALETTE["trajectory"], thickness=-1,
-                       lineType=cv2.LINE_8, shift=_SHIFT)
-    return img
-
-
-def render(world: object, width: int = 840, height: int = 480, trajectory: bool = True,
-           camera: Camera | None = None) -> np.ndarray:
-    """Screenshot of ``world`` (a :class:`simulator.world.World`): (height, width, 3) uint8 RGB.
-
-    The camera is the level's, fully zoomed out (``camera`` overrides it); ``trajectory``
-    draws the dots of the last shot's flight when the world records them.
-    """
-    if width < 16 or height < 16:
-        raise RenderError(f"screenshot size must be at least 16×16 px, got {width}×{height}")
-    return draw_view(view_of(world, width, height, camera=camera), trajectory=trajectory)
-
-
-def rendered_sling_box(world: object, width: int = 840,
-                       height: int = 480) -> tuple[int, int, int, int]:
-    """The sling box ``(x, y, w, h)`` (screen px, y down) that :func:`render` draws."""
-    box = view_of(world, width, height).sling_box
-    if box is None:
-        raise RenderError("the world has no slingshot")
-    return box
+        _flat_circle(img, np.array([bx - 0.5, by - 0.5]), r, PALETTE[kind],
+                     PALETTE["bird_edge"] if kind != "black" else None)

@@ -15,6 +15,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from game.camera import Camera, sling_box
+from game.launch.aibirds2014 import reference_point
+from simulator.levels import Level
+from simulator.world import World, WorldObject
 
 #: Sprite kinds: block materials, static platforms, TNT, pigs, the five birds and eggs.
 KINDS: tuple[str, ...] = ("wood", "ice", "stone", "platform", "tnt", "pig",
@@ -76,7 +79,7 @@ class SceneView:
     extras: dict = field(default_factory=dict)
 
 
-def camera_for(level: object, width: int = 840, height: int = 480) -> Camera:
+def camera_for(level: Level, width: int = 840, height: int = 480) -> Camera:
     """The fully zoomed-out camera of a :class:`simulator.levels.Level` at a screen size."""
     cam = getattr(level, "camera", None)
     if cam is None:
@@ -118,11 +121,11 @@ def dotted(points: np.ndarray) -> np.ndarray | None:
     return pts[first]
 
 
-def sprite_of(obj: object) -> Sprite:
+def sprite_of(obj: WorldObject) -> Sprite:
     """A :class:`Sprite` for one :class:`simulator.world.WorldObject`."""
     kind = obj.kind
     if kind == "block":
-        kind = obj.material
+        kind = str(obj.material)
     elif kind == "bird":
         kind = _bird_kind(obj.type)
     if obj.shape == "circle" and obj.radius > 0:
@@ -132,7 +135,7 @@ def sprite_of(obj: object) -> Sprite:
                   life=obj.health, name=obj.type)
 
 
-def view_of(world: object, width: int = 840, height: int = 480,
+def view_of(world: World, width: int = 840, height: int = 480,
             camera: Camera | None = None) -> SceneView:
     """Read a :class:`simulator.world.World` into a :class:`SceneView` for a ``width`` ×
     ``height`` screenshot (``camera`` overrides the level's zoomed-out camera)."""
@@ -172,8 +175,6 @@ def queue_px(view: SceneView) -> list[tuple[str, float, float, float, bool]]:
     """
     if view.sling_box is None:
         return []
-    from game.launch.aibirds2014 import reference_point
-
     cam = view.camera
     x = view.sling_box[0]
     out: list[tuple[str, float, float, float, bool]] = []

@@ -1,13 +1,13 @@
 """Simulator screenshots: the sling, pigs and birds are drawn where the world says they are.
 
 Everything is checked against positions computed from the world (screen px, y down; pixel i
-covers [i, i+1), so a mask's centroid in pixel indices is the continuous centre minus 0.5), and
-through the vision pipeline when it exists.
+covers [i, i+1), so a mask's centroid in pixel indices is the continuous centre minus 0.5), in
+both looks: ``game`` (the default, the real game's look) and ``flat`` (debugging), and through
+the vision pipeline. What the official 2014 vision finds in them is tests/test_vision_official.py.
 """
 
 from __future__ import annotations
 
-import importlib
 import json
 
 import cv2
@@ -16,11 +16,15 @@ import pytest
 
 from game.camera import Camera, sling_box
 from game.launch.aibirds2014 import reference_point
+from simulator import render_sprites as sprites
 from simulator.backend import SimulatorBackend
 from simulator.groundtruth import ground_truth_json, screenshot_truth
 from simulator.levels import bundled_level_paths, load_level, parse_level
-from simulator.render import PALETTE, render
+from simulator.render import PALETTE, RenderError, render
 from simulator.view import view_of
+from vision.pipeline import analyse
+
+G = sprites.GAME
 
 TOWER = """<Level width="2"><Camera x="0" y="2" minWidth="20" maxWidth="30">
 <Birds><Bird type="BirdRed"/><Bird type="BirdYellow"/><Bird type="BirdBlue"/></Birds>
@@ -57,26 +61,49 @@ def _pig_centres_from_world(b: SimulatorBackend) -> list[tuple[float, float, flo
     return out
 
 
-def test_sling_box_is_drawn_exactly(backend: SimulatorBackend) -> None:
+PIG_COLOURS = [G[k] for k in ("pig", "pig_shade", "pig_edge", "pig_snout", "pig_snout_rim",
+                                "pig_nostril", "eye", "pupil")]
+
+
+def test_sling_is_drawn_in_its_box_with_the_bird_on_the_reference_point(
+        backend: SimulatorBackend) -> None:
     image = backend.screenshot()
     assert image.shape == (480, 840, 3) and image.dtype == np.uint8
     x, y, w, h = backend.sling_box()
     assert (w, h) == (18, 64)
+    g = sprites.sling_geometry((x, y, w, h))
+    wood = _mask(image, [G["sling"], G["sling_light"], G["sling_shade"], G["sling_back"]])
+    ys, xs = np.nonzero(wood[y - 5: y + h + 5, x - 5: x + w + 6])
+    # the wood spans the extent the official vision grows into exactly the box (tested there)
+    assert (xs.min() + x - 5, xs.max() + x - 5) == (g["x_lo"], g["x_hi"])
+    assert ys.max() + y - 5 == g["bottom"]
+    # the leather bands part the wood from the posts' caps, as in the game
+    assert _mask(image, [G["sling_band"]])[y + 6, g["x_lo"] + 1]
+    red = _mask(image, [G["red"]])
+    ys, xs = np.nonzero(red[y - 10: y + 30, x - 10: x + w + 10])
+    rx, ry = reference_point((x, y, w, h))
+    assert abs(xs.mean() + x - 10 + 0.5 - rx) <= 1.0
+    assert abs(ys.mean() + y - 10 + 0.5 - ry) <= 1.5
+
+
+def test_flat_look_fills_exactly_the_sling_box(backend: SimulatorBackend) -> None:
+    image = render(backend.world, style="flat")
+    x, y, w, h = backend.sling_box()
     sling = _mask(image, [PALETTE["sling"], PALETTE["sling_dark"]])
     ys, xs = np.nonzero(sling[:, : x + w + 20])
     assert abs(xs.min() - x) <= 1 and abs(xs.max() - (x + w - 1)) <= 1
     assert abs(ys.min() - y) <= 1 and abs(ys.max() - (y + h - 1)) <= 1
-    # the bird on the sling sits on the model's reference point
-    red = _mask(image, [PALETTE["red"]])
-    ys, xs = np.nonzero(red[y - 10 : y + 30, x - 10 : x + w + 10])
-    rx, ry = reference_point((x, y, w, h))
-    assert abs(xs.mean() + x - 10 + 0.5 - rx) <= 1.0
-    assert abs(ys.mean() + y - 10 + 0.5 - ry) <= 1.0
+    assert tuple(image[5, 400]) == PALETTE["sky_high"]
+    with pytest.raises(RenderError, match="style"):
+        render(backend.world, style="cartoon")
 
 
-def test_pigs_are_drawn_where_the_world_has_them(backend: SimulatorBackend) -> None:
-    image = backend.screenshot()
-    pigs = _mask(image, [PALETTE["pig"], PALETTE["pig_edge"]]).astype(np.uint8)
+@pytest.mark.parametrize("style", ["game", "flat"])
+def test_pigs_are_drawn_where_the_world_has_them(backend: SimulatorBackend, style: str) -> None:
+    image = render(backend.world, style=style)
+    colours = PIG_COLOURS if style == "game" else [PALETTE["pig"], PALETTE["pig_edge"]]
+    pigs = _mask(image, colours).astype(np.uint8)
+    pigs = cv2.morphologyEx(pigs, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
     n, _, stats, centroids = cv2.connectedComponentsWithStats(pigs, connectivity=8)
     found = [(c[0] + 0.5, c[1] + 0.5, stats[i, cv2.CC_STAT_WIDTH] / 2)
              for i, c in enumerate(centroids) if i > 0 and stats[i, cv2.CC_STAT_AREA] > 20]
@@ -84,20 +111,35 @@ def test_pigs_are_drawn_where_the_world_has_them(backend: SimulatorBackend) -> N
     assert len(found) == len(expected) == 3
     for ex, ey, er in expected:
         best = min(found, key=lambda f: (f[0] - ex) ** 2 + (f[1] - ey) ** 2)
-        assert abs(best[0] - ex) <= 2 and abs(best[1] - ey) <= 2
+        # the ears lift the game look's centroid a little
+        assert abs(best[0] - ex) <= 2 and abs(best[1] - ey) <= 2.5
         assert abs(best[2] - er) <= 2
 
 
-def test_materials_sky_and_ground_use_the_game_palette(backend: SimulatorBackend) -> None:
+def test_pigs_have_faces_and_birds_their_beaks(backend: SimulatorBackend) -> None:
+    image = backend.screenshot()
+    for ex, ey, er in _pig_centres_from_world(backend):
+        face = image[int(ey - er): int(ey + er) + 1, int(ex - er): int(ex + er) + 1]
+        assert _mask(face, [G["pig_snout"]]).sum() >= 4  # the lime snout
+        assert _mask(face, [G["eye"]]).sum() >= 2  # two eyes
+    x, y, w, h = backend.sling_box()
+    queue = image[y: y + h + 2, x - 60: x]
+    for beak in ("beak", "yellow_beak"):  # the yellow and the blue bird wait beside the sling
+        assert _mask(queue, [G[beak]]).any(), beak
+
+
+def test_materials_sky_and_ground_use_the_game_colours(backend: SimulatorBackend) -> None:
     image = backend.screenshot()
     cam = backend.camera()
-    assert tuple(image[5, 400]) == PALETTE["sky_high"]
-    assert tuple(image[cam.ground_row, 700]) == PALETTE["grass"]
-    assert np.all(image[cam.ground_row + 10, 700] < 100)  # the dark ground
+    assert tuple(image[5, 400]) == G["sky_0"]
+    assert tuple(image[cam.ground_row, 700]) in (G["grass"], G["grass_dark"])
+    assert np.all(image[cam.ground_row + 10, 700] < 110)  # the dark earth
     for material, (wx, wy) in (("stone", (6.0, -3.08)), ("wood", (2.0, -3.285)),
-                               ("ice", (3.0, -3.285)), ("hill", (9.0, 0.9))):
+                               ("ice", (3.0, -3.285)), ("platform", (9.0, 0.9))):
         px, py = cam.to_screen([[wx, wy]])[0]
-        assert tuple(image[int(py), int(px)]) == PALETTE[material]
+        patch = image[int(py) - 2: int(py) + 3, int(px) - 2: int(px) + 3].reshape(-1, 3)
+        allowed = {G[name] for name in sprites.MATERIAL[material]}
+        assert all(tuple(c) in allowed for c in patch.tolist()), material
 
 
 def test_size_is_configurable_and_scales_the_scene() -> None:
@@ -109,7 +151,7 @@ def test_size_is_configurable_and_scales_the_scene() -> None:
     cam = Camera(y=2.0, max_width=30.0, width=640, height=480)
     assert (x, y, w, h) == sling_box(cam, (-8.0, -2.5))
     for ex, ey, _ in _pig_centres_from_world(b):
-        assert tuple(image[int(ey), int(ex)]) == PALETTE["pig"]
+        assert tuple(image[int(ey), int(ex)]) in PIG_COLOURS
 
 
 def test_trajectory_dots_follow_the_shot() -> None:
@@ -183,15 +225,13 @@ def test_view_reads_a_fresh_world_without_a_backend() -> None:
         "yellow", "blue"]
 
 
-def test_vision_finds_the_rendered_sling_and_pigs(backend: SimulatorBackend) -> None:
-    try:
-        pipeline = importlib.import_module("vision.pipeline")
-    except ModuleNotFoundError:
-        pytest.skip("vision.pipeline is not there yet")
-    scene = pipeline.analyse(backend.screenshot())
+@pytest.mark.parametrize("style", ["game", "flat"])
+def test_vision_finds_the_rendered_sling_pigs_and_bird(backend: SimulatorBackend,
+                                                       style: str) -> None:
+    scene = analyse(render(backend.world, style=style))
     assert scene.sling is not None, scene.reason
     for got, want in zip(scene.sling.box, backend.sling_box()):
-        assert abs(got - want) <= 2
+        assert abs(got - want) <= (0 if style == "game" else 2)
     expected = _pig_centres_from_world(backend)
     assert len(scene.pigs) == len(expected)
     for ex, ey, _ in expected:
@@ -201,14 +241,10 @@ def test_vision_finds_the_rendered_sling_and_pigs(backend: SimulatorBackend) -> 
 
 @pytest.mark.parametrize("path", bundled_level_paths(), ids=lambda p: p.stem)
 def test_vision_finds_sling_and_pigs_of_every_bundled_level_within_2_px(path) -> None:
-    try:
-        pipeline = importlib.import_module("vision.pipeline")
-    except ModuleNotFoundError:
-        pytest.skip("vision.pipeline is not there yet")
     b = SimulatorBackend([load_level(path)])
-    scene = pipeline.analyse(b.screenshot())
+    scene = analyse(b.screenshot())
     assert scene.sling is not None, scene.reason
-    assert all(abs(g - w) <= 2 for g, w in zip(scene.sling.box, b.sling_box())), scene.sling
+    assert scene.sling.box == b.sling_box()
     expected = _pig_centres_from_world(b)
     assert len(scene.pigs) == len(expected)
     for ex, ey, _ in expected:

@@ -43,6 +43,8 @@ def test_sling_iou_on_every_screenshot(shots: Path, truth: dict[str, dict]):
     for name, record in truth.items():
         t = record["truth"]["sling_box"]
         scene = scene_of(shots, name)
+        # no TNT anywhere: every record says tnt_count 0 (official MBR and BamBirds agree)
+        assert not scene.tnt, (name, scene.tnt)
         v = iou(scene.sling.box, (t["x"], t["y"], t["w"], t["h"])) if scene.sling else 0.0
         if v < 0.8:
             bad.append((name, round(v, 2)))

@@ -15,6 +15,7 @@ EARTH = (16, 32, 80)
 SLING_BROWN = (160, 112, 48)
 PLATFORM = (184, 112, 56)
 PIG = (104, 224, 72)
+SNOUT = (165, 233, 0)  # every pig of the game shows its lime snout
 RED_BIRD = (208, 0, 40)
 WOOD = (224, 144, 32)
 ICE = (112, 200, 240)
@@ -34,6 +35,12 @@ def draw_sling(img: np.ndarray, x: int, bottom: int, w: int = 16) -> tuple[int, 
     return (x, top, w, h)
 
 
+def draw_pig(img: np.ndarray, x: int, y: int, r: int) -> None:
+    """A green disc with the lime snout in its middle."""
+    cv2.circle(img, (x, y), r, PIG, -1)
+    cv2.ellipse(img, (x, y), (max(1, int(0.4 * r)), max(1, int(0.3 * r))), 0, 0, 360, SNOUT, -1)
+
+
 def make_scene(width: int = 840, height: int = 480, sling_x: int = 180,
                platform: bool = False, pigs: tuple[tuple[int, int, int], ...] = ((560, 370, 8),),
                bird: bool = True) -> tuple[np.ndarray, dict]:
@@ -49,7 +56,7 @@ def make_scene(width: int = 840, height: int = 480, sling_x: int = 180,
     if bird:
         cv2.circle(img, (sling_x + 8, box[1] + 8), 6, RED_BIRD, -1)
     for px, py, r in pigs:
-        cv2.circle(img, (px, py), r, PIG, -1)
+        draw_pig(img, px, py, r)
     cv2.rectangle(img, (600, ground - 60), (609, ground - 1), WOOD, -1)
     cv2.rectangle(img, (640, ground - 60), (649, ground - 1), ICE, -1)
     cv2.rectangle(img, (590, ground - 70), (660, ground - 61), STONE, -1)
@@ -105,10 +112,35 @@ def test_touching_pigs_are_split():
     assert all(abs(a - b) <= 2 for a, b in zip(xs, (500, 515, 529)))
 
 
-def test_hud_band_is_not_the_scene():
+def draw_hud(img: np.ndarray) -> None:
+    """The Chrome game's HUD as drawn shapes: three yellow buttons with white symbols at the
+    top left, the two blue score panels with white digits at the top right, the zoom buttons
+    at the lower left."""
+    for cx in (30, 98, 166):
+        cv2.circle(img, (cx, 30), 21, (255, 189, 49), -1)
+        cv2.rectangle(img, (cx - 8, 20), (cx - 3, 40), (255, 255, 255), -1)
+    for y, h in ((24, 30), (60, 26)):
+        cv2.rectangle(img, (632, y), (832, y + h), (14, 94, 176), -1)
+        cv2.putText(img, "40950", (700, y + h - 6), cv2.FONT_HERSHEY_SIMPLEX, 0.7,
+                    (255, 255, 255), 2)
+    for y in (376, 438):
+        cv2.rectangle(img, (17, y), (37, y + 20), (255, 193, 61), -1)
+        cv2.line(img, (21, y + 10), (33, y + 10), (255, 255, 255), 2)
+
+
+def test_hud_found_by_its_look_and_a_pig_beside_it_is_seen():
     img, _ = make_scene()
-    cv2.circle(img, (700, 40), 10, PIG, -1)  # a green thing in the score area
-    assert len(analyse(img).pigs) == 1
+    draw_hud(img)
+    draw_pig(img, 400, 47, 9)  # a pig on a tall tower, in the HUD's rows
+    cv2.rectangle(img, (388, 57), (412, 66), WOOD, -1)  # the block it stands on
+    scene = analyse(img)
+    assert sorted((round(p.x), round(p.y)) for p in scene.pigs) == [(400, 47), (560, 370)]
+    assert any(b.bbox[1] <= 57 <= b.bbox[1] + b.bbox[3] for b in scene.blocks)
+    # no block, pig or TNT comes from the buttons or the score panels
+    for b in scene.blocks:
+        x, y, w, h = b.bbox
+        assert not (y < 90 and (x < 200 or x > 620)), b
+        assert not (x < 45 and y > 370), b
 
 
 def test_representation_types_and_outward_normals():

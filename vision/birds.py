@@ -84,6 +84,9 @@ def waiting_birds(classes: np.ndarray, sling: Sling, ground_y: int | None,
         if not hit.any():
             continue
         mask = cv2.morphologyEx(hit.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
+        # a bird's eye and eyebrows are holes in its colour: fill them
+        contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        cv2.drawContours(mask, contours, -1, 1, thickness=cv2.FILLED)
         n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
         for i in range(1, n):
             x, y, w, h, a = (int(v) for v in stats[i])
@@ -91,9 +94,15 @@ def waiting_birds(classes: np.ndarray, sling: Sling, ground_y: int | None,
                 continue
             comp = np.zeros((h + 4, w + 4), np.uint8)
             comp[2:-2, 2:-2] = labels[y: y + h, x: x + w] == i
+            if 0.75 <= w / h <= 1.33:  # one round bird: its hull closes the beak's notch
+                hull = cv2.convexHull(cv2.findNonZero(comp))
+                cv2.fillConvexPoly(comp, hull, 1)
             for disc in split_discs(comp, x - 2, y0 + y - 2, r_min):
-                if disc.r <= r_max and _isolated(hit, zone, disc.x, disc.y - y0, disc.r):
-                    found.append(Bird(name, disc.x, disc.y, False))
+                if disc.r > r_max or not _isolated(hit, zone, disc.x, disc.y - y0, disc.r):
+                    continue
+                if name == "white" and _in_black(zone, disc.x, disc.y - y0, disc.r):
+                    continue  # the white of a black bird's eye
+                found.append(Bird(name, disc.x, disc.y, False))
     found.sort(key=lambda b: -b.x)
     return found
 
@@ -122,6 +131,18 @@ def _isolated(hit: np.ndarray, zone: np.ndarray, x: float, y: float, r: float) -
 
 
 _SKY = (Colour.BACKGROUND, Colour.SKY, Colour.WHITE)
+
+
+def _in_black(zone: np.ndarray, x: float, y: float, r: float) -> bool:
+    """Whether a disc (x, y, r) is ringed mostly by black-bird black (the disc is the bird's
+    eye, not a white bird). ``zone`` (h, w) classes, same frame as x, y."""
+    reach = int(np.ceil(r + 3.5))
+    x0, x1 = max(0, int(x) - reach), min(zone.shape[1], int(x) + reach + 2)
+    y0, y1 = max(0, int(y) - reach), min(zone.shape[0], int(y) + reach + 2)
+    gy, gx = np.mgrid[y0:y1, x0:x1]
+    d = np.hypot(gx - x, gy - y)
+    ring = (d >= r + 0.5) & (d <= r + 3.0)
+    return bool(ring.any() and (zone[y0:y1, x0:x1][ring] == Colour.BLACK).mean() >= 0.4)
 
 
 def find_birds(classes: np.ndarray, sling: Sling | None, sling_mask: np.ndarray,

@@ -1,4 +1,4 @@
-"""Blocks (wood, ice, stone) and TNT boxes from their colour classes, screen pixels (y down).
+"""Blocks (wood, ice, stone) from their colour classes, screen pixels (y down).
 
 Touching blocks of one material form one region; each region is reported as one
 :class:`Block` with its axis-aligned bbox and its outline polygon (what the planner needs is
@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from game.scene import TNT, Block
+from game.scene import Block
 from vision.colours import Colour
 from vision.components import components
 
@@ -106,44 +106,3 @@ def find_blocks(classes: np.ndarray, scene: np.ndarray, exclude: np.ndarray,
         blocks.extend(Block(material, r.bbox, _polygon(r.contour)) for r in found)
         masks[material] = union
     return blocks, masks
-
-
-def _tnt_shaped(region: Region) -> bool:
-    _, _, w, h = region.bbox
-    return 0.6 <= w / h <= 1.6 and region.crop.sum() >= 0.5 * w * h
-
-
-def _tnt_lettered(classes: np.ndarray, image: np.ndarray | None, region: Region) -> bool:
-    """Whether a TNT-coloured box is a TNT crate: a flat-shaded render's box is one colour and
-    its outline; the game's crate carries red and white lettering (the official vision checks
-    for those too)."""
-    x, y, w, h = region.bbox
-    if image is not None:
-        px = image[y: y + h, x: x + w][region.crop.astype(bool)].astype(np.int32)
-        packed = (px[:, 0] << 16) | (px[:, 1] << 8) | px[:, 2]
-        counts = np.sort(np.unique(packed, return_counts=True)[1])[::-1]
-        if packed.size and counts[:2].sum() >= 0.9 * packed.size:  # a fill and an outline
-            return True
-    y0, x0 = max(0, y - 2), max(0, x - 2)
-    win = classes[y0: y + h + 2, x0: x + w + 2]
-    return bool((win == Colour.RED).any() and (win == Colour.WHITE).any())
-
-
-def find_tnt(classes: np.ndarray, scene: np.ndarray, image_height: int | None = None,
-             image: np.ndarray | None = None) -> tuple[list[TNT], np.ndarray]:
-    """TNT boxes: square-ish regions of the TNT colour class that are flat-shaded (simulator)
-    or lettered in red and white (the game); also their (H, W) bool mask. ``image`` is the RGB
-    screenshot (band) the classes came from."""
-    height = image_height or classes.shape[0]
-    width = classes.shape[1]
-    scale = height * width / (840 * 480)
-    mask = ((classes == Colour.TNT) & scene).astype(np.uint8)
-    if not mask.any():
-        return [], mask.astype(bool)
-    mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
-
-    def accept(region: Region) -> bool:
-        return _tnt_shaped(region) and _tnt_lettered(classes, image, region)
-
-    found, union = regions(mask, 40 * scale, 0.02 * height * width, 5, accept=accept)
-    return [TNT(r.bbox) for r in found], union

@@ -18,19 +18,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    # imported here, not at the top: `cornershot` imports every command module to build its
+    # parser, and OpenCV would slow every command's start
     import json
     import sys
     from pathlib import Path
 
     from vision.image_io import read_rgb, write_rgb
+    from vision.overlay_draw import draw_overlay
     from vision.pipeline import analyse
 
     status = 0
     for name in args.images:
         path = Path(name)
         image, error = read_rgb(path)
-        scene = analyse(image) if error is None else None
-        if scene is None:
+        scene = analyse(image) if image is not None else None
+        if image is None or scene is None:
             status = 1
             if args.json:
                 print(json.dumps({"file": str(path), "error": error}))
@@ -47,8 +50,6 @@ def run(args: argparse.Namespace) -> int:
                   f"{scene.bird_on_sling}, {len(scene.blocks)} blocks, {len(scene.tnt)} TNT, "
                   f"{len(scene.hills)} hills, ground y {scene.ground_y}")
         if args.overlay:
-            from vision.overlay_draw import draw_overlay
-
             out = Path(args.overlay)
             out.mkdir(parents=True, exist_ok=True)
             write_rgb(out / f"{path.stem}.overlay.png", draw_overlay(image, scene, args.grid))

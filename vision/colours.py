@@ -103,6 +103,31 @@ SIMULATOR_PALETTE: dict[RGB, Colour] = {
     (255, 255, 255): Colour.WHITE,        # trajectory
 }
 
+#: Every exact colour of the simulator's game look (``simulator/render_sprites.py`` ``GAME``,
+#: copied because vision does not import the simulator; tests/test_vision_simulator.py checks
+#: the two agree). The rules classify all of them as intended, so no palette overrides them:
+#: the renders test the same colour model as the real screenshots.
+RENDER_COLOURS: tuple[RGB, ...] = (
+    (148, 206, 222), (160, 210, 224), (172, 216, 226), (186, 222, 230), (198, 228, 236),
+    (206, 232, 242), (212, 236, 248), (216, 238, 252), (206, 222, 246),
+    (48, 104, 16), (64, 124, 22), (96, 160, 32), (21, 32, 83), (10, 19, 57), (34, 50, 104),
+    (62, 40, 22), (40, 26, 14), (86, 58, 34),
+    (226, 145, 38), (210, 127, 30), (251, 190, 60), (170, 90, 16),
+    (144, 216, 250), (110, 204, 248), (176, 228, 252), (72, 168, 232),
+    (160, 160, 160), (130, 130, 130), (184, 184, 184), (96, 96, 96),
+    (194, 123, 64), (214, 148, 84), (104, 60, 28), (56, 40, 36), (232, 48, 40), (248, 248, 248),
+    (109, 226, 73), (90, 196, 56), (63, 128, 16), (165, 233, 0), (120, 190, 20), (40, 90, 10),
+    (255, 255, 255), (20, 20, 20),
+    (214, 0, 45), (232, 208, 176), (240, 176, 8), (240, 216, 32), (156, 140, 20), (240, 144, 16),
+    (96, 168, 192), (24, 24, 24), (48, 16, 8), (236, 236, 210), (240, 236, 144), (248, 184, 72),
+    (250, 250, 236), (72, 24, 16),
+    (166, 112, 53), (202, 151, 94), (127, 65, 32), (147, 90, 44), (72, 36, 16),
+)
+
+#: the rendered sling's wood colours (its outline and leather bands are dark like the hills)
+RENDER_SLING_WOOD: tuple[RGB, ...] = ((166, 112, 53), (202, 151, 94), (127, 65, 32),
+                                      (147, 90, 44))
+
 #: Registered palettes by name; :func:`build_lut` applies the ones named, in order.
 PALETTES: dict[str, Mapping[RGB, Colour]] = {"chrome": CHROME_PALETTE,
                                              "simulator": SIMULATOR_PALETTE}
@@ -179,10 +204,24 @@ def build_lut(palettes: tuple[str, ...] = DEFAULT_PALETTES,
     return lut
 
 
+def in_classes(classes: np.ndarray, wanted: tuple[int, ...]) -> np.ndarray:
+    """(H, W) bool: pixels of an (H, W) uint8 class map whose class is in ``wanted`` (one
+    256-entry table look-up; much faster than ``np.isin`` on whole images).
+
+    >>> in_classes(np.array([[9, 10], [11, 9]], np.uint8), (Colour.PIG,)).tolist()
+    [[True, False], [False, True]]
+    """
+    table = np.zeros(256, bool)
+    table[list(wanted)] = True
+    return np.take(table, classes)
+
+
 def classify(image: np.ndarray, lut: np.ndarray | None = None) -> np.ndarray:
     """Class id of every pixel: (H, W, 3) uint8 RGB -> (H, W) uint8 :class:`Colour` ids."""
     if lut is None:
         lut = build_lut()
-    q = (image >> 3).astype(np.uint16)
-    codes = (q[..., 0] << 10) | (q[..., 1] << 5) | q[..., 2]
-    return np.take(lut, codes)
+    q = np.right_shift(image, 3).astype(np.uint16)
+    codes = q[..., 0] << 10  # in place from here: fewer temporaries, measurably faster
+    codes |= q[..., 1] << 5
+    codes |= q[..., 2]
+    return lut[codes]

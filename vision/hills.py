@@ -25,9 +25,9 @@ def find_hills(classes: np.ndarray, scene: np.ndarray, ground_y: int | None,
     dark = ((classes == Colour.HILL) & scene).astype(np.uint8)
     if ground_y is not None:
         dark[ground_y + 1:] = 0
-    dark = cv2.morphologyEx(dark, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
+    dark = np.asarray(cv2.morphologyEx(dark, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8)))
     if extra is not None:
-        dark |= extra.astype(np.uint8)
+        dark = dark | extra.astype(np.uint8)
     contours, _ = cv2.findContours(dark, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     min_area = MIN_AREA_FRACTION * (image_height or height) * width
     filled = np.zeros((height, width), np.uint8)

@@ -1,10 +1,12 @@
-"""Where the scene is in a screenshot: the HUD band, the on-screen buttons, the ground line.
+"""Where the scene is in a screenshot: everything but the HUD elements, and the ground line.
 
 All in screen pixels (y down) of an (H, W) screenshot; every size is relative to H and W so
-that 840×480 (Chrome) and 640×480 (Science Birds) both work.
+that 840×480 (Chrome) and 640×480 (Science Birds) both work. No band is assumed for the HUD:
+its elements are found by what they look like (:mod:`vision.hud`).
 
->>> hud_rows(480)
-91
+>>> img = np.zeros((480, 840, 3), np.uint8); img[:] = (148, 206, 222); img[384:] = (10, 19, 57)
+>>> ground_row(img)
+384
 """
 
 from __future__ import annotations
@@ -12,24 +14,17 @@ from __future__ import annotations
 import numpy as np
 
 from vision.colours import Colour
+from vision.hud import HudFind
 
-#: fraction of the height taken by the HUD band (pause/restart buttons, score boxes)
-HUD_FRACTION = 0.19
-
-
-def hud_rows(height: int) -> int:
-    """Number of rows at the top that belong to the HUD, not the scene."""
-    return int(round(HUD_FRACTION * height))
+#: the ground surface is never higher than this share of the height from the top
+GROUND_MIN_FRACTION = 0.3
 
 
-def scene_mask(height: int, width: int) -> np.ndarray:
-    """(H, W) bool: True where the scene may be (not HUD band, not the zoom buttons)."""
-    mask = np.ones((height, width), bool)
-    mask[: hud_rows(height)] = False
-    # zoom +/- buttons at the lower left and the scroll arrow at the right edge
-    mask[int(0.76 * height):, : int(0.055 * width)] = False
-    mask[int(0.41 * height): int(0.59 * height), int(0.955 * width):] = False
-    return mask
+def scene_mask(height: int, width: int, hud: HudFind | None = None) -> np.ndarray:
+    """(H, W) bool: True where the scene may be (everywhere but the HUD's elements)."""
+    if hud is not None:
+        return ~hud.mask
+    return np.ones((height, width), bool)
 
 
 def ground_row(image: np.ndarray, classes: np.ndarray | None = None,
@@ -54,7 +49,8 @@ def ground_row(image: np.ndarray, classes: np.ndarray | None = None,
     y = h - 1
     misses = 0
     top = h - 1
-    while y > hud_rows(h):
+    limit = int(GROUND_MIN_FRACTION * h)
+    while y > limit:
         if ok[y]:
             top = y
             misses = 0

@@ -1,7 +1,8 @@
 """Screenshot -> :class:`game.scene.Scene`: the whole vision pipeline in one call.
 
 :func:`analyse` takes an (H, W, 3) uint8 RGB array of any size (840×480 Chrome, 640×480
-Science Birds, simulator renders), classifies every pixel through the colour table once, then
+Science Birds, simulator renders), tells which game drew it (:mod:`vision.look`), finds the
+HUD's elements (:mod:`vision.hud`), classifies every pixel through the colour table once, then
 finds the ground line, the sling, pigs, birds, hills, blocks and TNT, and paints the BTC zone
 representation. Bad input never raises: it gives a Scene with ``sling=None`` and a ``reason``.
 
@@ -21,15 +22,18 @@ from typing import Any
 import numpy as np
 
 from game.cells import Cell
-from game.scene import Scene
+from game.scene import TNT, Bird, Block, Hill, Pig, Scene, Sling
 from vision import representation as rep
 from vision.birds import birds_mask, find_birds
-from vision.blocks import find_blocks, find_tnt
-from vision.colours import Colour, build_lut, classify
+from vision.blocks import find_blocks
+from vision.colours import Colour, build_lut, classify, in_classes
 from vision.hills import find_hills
-from vision.layout import ground_row, hud_rows, scene_mask
+from vision.hud import find_hud
+from vision.layout import ground_row, scene_mask
+from vision.look import Look, detect_look
 from vision.pigs import find_pigs
 from vision.slingshot import find_sling
+from vision.tnt import find_tnt
 
 log = logging.getLogger(__name__)
 
@@ -93,29 +97,51 @@ def _to_image(band: np.ndarray, y0: int, height: int) -> np.ndarray:
     return out
 
 
+#: the classes objects are made of (birds wait low beside the sling: not needed here)
+_OBJECT_CLASSES = (Colour.PIG, Colour.ICE, Colour.WOOD, Colour.STONE, Colour.SLING,
+                   Colour.HILL, Colour.TNT)
+
+
+def _band(classes: np.ndarray, scene: np.ndarray, ground_y: int | None) -> tuple[int, int]:
+    """Rows (y0, y1) that can hold objects: from a few rows above the first row with an
+    object's colour in the scene (not sky, clouds, trajectory dots or the HUD's glow) to just
+    below the ground line. Everything is found inside them (smaller arrays, same result)."""
+    height = classes.shape[0]
+    y1 = height if ground_y is None else min(height, ground_y + 4)
+    sub = classes[:y1:2, ::2]
+    busy = (in_classes(sub, _OBJECT_CLASSES) & scene[:y1:2, ::2]).any(axis=1)
+    rows = np.flatnonzero(busy)
+    y0 = max(0, 2 * int(rows[0]) - 6) if rows.size else 0
+    if y1 - y0 < 8:
+        return 0, height
+    return y0, y1
+
+
 def _analyse(image: np.ndarray, lut: np.ndarray) -> Scene:
     height, width = image.shape[:2]
+    look = detect_look(image)
+    hud = find_hud(image)
     classes = classify(image, lut)
     ground_y = ground_row(image, classes)
-    # everything is found in the band between the HUD and just below the ground line (the
-    # scene mask excludes the HUD anyway): smaller arrays, the same result; y0 shifts back
-    y0 = hud_rows(height)
-    y1 = height if ground_y is None else min(height, ground_y + 4)
-    if y1 - y0 < 8:
-        y0, y1 = 0, height
+    scene_full = scene_mask(height, width, hud)
+    y0, y1 = _band(classes, scene_full, ground_y)
     cls = classes[y0:y1]
-    scene = scene_mask(height, width)[y0:y1]
+    scene = scene_full[y0:y1]
     ground_b = None if ground_y is None else ground_y - y0
-    found = find_sling(cls, scene, ground_b, image=image[y0:y1], image_height=height)
+    found = find_sling(cls, scene, ground_b, look=look, image_height=height,
+                       image=image[y0:y1])
     sling_b = found.sling
-    pigs, pig_mask = find_pigs(cls, scene, image_height=height)
+    pigs, pig_mask = find_pigs(cls, scene, image_height=height, image=image[y0:y1],
+                               flat=look is Look.FLAT)
     birds = find_birds(cls, sling_b, found.mask, ground_b, scene)
     bird_types = birds_mask(birds, sling_b, cls.shape)
-    hills, hill_mask = find_hills(cls, scene, ground_b, extra=found.platform,
+    taken = found.mask | pig_mask | (bird_types > 0)
+    # TNT before the hills: a big crate's dark label is as dark as a hill
+    tnt, tnt_mask = find_tnt(cls, scene & ~taken, image_height=height, image=image[y0:y1])
+    hills, hill_mask = find_hills(cls, scene & ~tnt_mask, ground_b, extra=found.platform,
                                   image_height=height)
-    exclude = hill_mask | found.mask | pig_mask | (bird_types > 0)
+    exclude = hill_mask | taken | tnt_mask
     blocks, block_masks = find_blocks(cls, scene, exclude, image_height=height)
-    tnt, tnt_mask = find_tnt(cls, scene & ~exclude, image_height=height, image=image[y0:y1])
     sling_region = found.mask.copy()
     if sling_b is not None:  # the box's solid pixels: brown wood, its dark outline, the pouch
         box = (slice(max(0, sling_b.y), sling_b.y + sling_b.h),
@@ -127,7 +153,14 @@ def _analyse(image: np.ndarray, lut: np.ndarray) -> Scene:
     types = _to_image(band_types, y0, height)
     if ground_y is not None:
         types[y1:] = Cell.GROUND
-    representation = rep.encode(types)
+    return _scene(width, height, y0, ground_y, sling_b, pigs, birds, blocks, tnt, hills,
+                  rep.encode(types))
+
+
+def _scene(width: int, height: int, y0: int, ground_y: int | None, sling_b: Sling | None,
+           pigs: list[Pig], birds: list[Bird], blocks: list[Block], tnt: list[TNT],
+           hills: list[Hill], representation: np.ndarray) -> Scene:
+    """The Scene, every band coordinate shifted back by y0 rows."""
     sling = None if sling_b is None else replace(sling_b, y=sling_b.y + y0)
     reason = ""
     if sling is None:

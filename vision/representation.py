@@ -43,9 +43,9 @@ def paint(shape: tuple[int, int], *, ground_y: int | None = None,
         types[hills] = Cell.HILL
     for material, mask in (blocks or {}).items():
         types[mask] = MATERIAL_CELLS[material]
-    for mask, type_id in ((tnt, Cell.TNT), (sling, Cell.SLING), (pigs, Cell.PIG)):
-        if mask is not None:
-            types[mask] = type_id
+    for layer, type_id in ((tnt, Cell.TNT), (sling, Cell.SLING), (pigs, Cell.PIG)):
+        if layer is not None:
+            types[layer] = type_id
     if birds is not None:
         types = np.where(birds > 0, birds, types).astype(np.uint8)
     solid = (types > 0).astype(np.uint8)
@@ -71,27 +71,30 @@ def encode(types: np.ndarray) -> np.ndarray:
     out = np.zeros((h, w, 3), np.uint8)
     out[..., 0] = types
     # surfaces are those of obstacles: the sling and the birds are flown through (planner.zones)
-    solid = ~np.isin(types, FLIGHT_FREE)
-    if not solid.any():
-        return out
-    pad = np.pad(solid, 1, mode="edge")
-    edge = solid & ~(pad[:-2, 1:-1] & pad[2:, 1:-1] & pad[1:-1, :-2] & pad[1:-1, 2:])
-    if not edge.any():
-        return out
+    solid_of = np.ones(256, np.uint8)
+    solid_of[list(FLIGHT_FREE)] = 0
+    solid_u8 = cv2.LUT(np.ascontiguousarray(types), solid_of)
+    # an edge pixel has a 4-neighbour that is not solid (the border repeats: no edge there)
+    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+    inner = cv2.erode(solid_u8, cross, borderType=cv2.BORDER_REPLICATE)
+    edge = (solid_u8 > inner)
     # only the rows around edges need a gradient (not the sky, not the ground's depth)
     rows = np.flatnonzero(edge.any(axis=1))
+    if rows.size == 0:
+        return out
     r0, r1 = max(0, int(rows[0]) - 3), min(h, int(rows[-1]) + 4)
-    band = solid[r0:r1].view(np.uint8)
+    band = solid_u8[r0:r1]
     # a 5x5 Sobel is the derivative of a binomial blur: smooth normals along an outline
     gx = cv2.Sobel(band, cv2.CV_16S, 1, 0, ksize=5, borderType=cv2.BORDER_REPLICATE)
     gy = cv2.Sobel(band, cv2.CV_16S, 0, 1, ksize=5, borderType=cv2.BORDER_REPLICATE)
-    ys, xs = np.nonzero(edge)
-    nx = -gx[ys - r0, xs].astype(np.float32)
-    ny = -gy[ys - r0, xs].astype(np.float32)
+    ys, xs = np.nonzero(edge[r0:r1])
+    nx = -gx[ys, xs].astype(np.float32)
+    ny = -gy[ys, xs].astype(np.float32)
+    ys = ys + r0
     norm = np.hypot(nx, ny)
     flat = norm < 1e-6
     norm[flat] = 1.0
-    nx, ny = nx / norm, ny / norm
+    nx, ny = (nx / norm).astype(np.float32), (ny / norm).astype(np.float32)
     nx[flat], ny[flat] = 0.0, -1.0  # degenerate (a 1-px sliver): treat as facing up
     out[ys, xs, 1] = np.clip(np.rint(nx * 127) + 127, 0, 254).astype(np.uint8)
     out[ys, xs, 2] = np.clip(np.rint(ny * 127) + 127, 0, 254).astype(np.uint8)

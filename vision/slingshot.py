@@ -17,6 +17,7 @@ import numpy as np
 from game.scene import Sling
 from vision.colours import Colour
 from vision.components import components
+from vision.look import Look
 
 log = logging.getLogger(__name__)
 
@@ -74,23 +75,27 @@ def _trim_stem(part: np.ndarray) -> np.ndarray:
 
 
 def find_sling(classes: np.ndarray, scene: np.ndarray, ground_y: int | None,
-               raw: bool = False, image: np.ndarray | None = None,
-               image_height: int | None = None) -> SlingFind:
+               raw: bool = False, look: Look = Look.CHROME,
+               image_height: int | None = None, image: np.ndarray | None = None) -> SlingFind:
     """Locate the slingshot in an (H, W) class map restricted to ``scene`` (bool mask).
 
-    ``image`` (the RGB screenshot) tells a flat-shaded simulator render from the game, whose
-    sling sprite has an outline the box includes; ``raw`` returns the brown wood's own box.
-    ``image_height`` is the whole screenshot's height when the arrays are a band of it (sizes
-    scale with it).
+    ``look`` says how the sling's box relates to its brown wood: the game's sprite has an
+    outline the box includes; the simulator's looks draw known geometries. ``raw`` returns the
+    brown wood's own box. ``image_height`` is the whole screenshot's height when the arrays
+    are a band of it (sizes scale with it). ``image`` (the RGB band) tells a flat-shaded sling
+    (any flat drawing, not only the simulator's) from the game's textured sprite.
     """
     height, width = classes.shape
     empty = np.zeros((height, width), bool)
     brown = (classes == Colour.SLING) & scene
-    if ground_y is not None:
-        brown[ground_y + 2:] = False
-    brown_u8 = brown.astype(np.uint8)
-    # bridge the 1-px dark outline gaps between the Y's arms and stem
-    brown_u8 = cv2.morphologyEx(brown_u8, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
+    # the game's brown stops at the grass; the rendered stem may reach into the earth, which
+    # hides everything else there
+    if ground_y is not None and look is not Look.RENDER:
+        brown[max(0, ground_y + 2):] = False
+    # bridge the 1-px dark outline gaps between the Y's arms and stem; with a zero border,
+    # as the closing would otherwise keep pixels it adds on the array's last row
+    padded = cv2.copyMakeBorder(brown.astype(np.uint8), 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
+    brown_u8 = cv2.morphologyEx(padded, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))[1:-1, 1:-1]
     comps = components(brown_u8, connectivity=8)
     stats = comps.stats
     min_h = max(12, int(0.05 * (image_height or height)))
@@ -136,7 +141,9 @@ def find_sling(classes: np.ndarray, scene: np.ndarray, ground_y: int | None,
         return SlingFind(None, empty, empty)
     if raw:
         sling = best[1]
-    elif _flat_shaded(image, best[2]):
+    elif look is Look.RENDER:
+        sling = render_box(best[1])
+    elif look is Look.FLAT or _flat_shaded(image, best[2]):
         sling = _flat_box(classes, best[2], best[1])
     else:
         sling = _full_box(best[1])
@@ -174,9 +181,28 @@ FLAT_STEM_SHARE = 0.28
 FLAT_ASPECT_TOLERANCE = 0.12
 
 
+def render_box(raw: Sling) -> Sling:
+    """The box of the simulator's game-look sling from the extent of its wood.
+
+    The renderer places the wood so that the official AIBirds vision's MBR rule (the wood's
+    extent grown by a tenth of its width to the left, by a third of its height upwards, to
+    w/10·12 and h/3·4; ``simulator.render_sprites.sling_geometry``) gives the launch model's
+    box; applying the same rule inverts it. Extents are Java's: last pixel minus first.
+
+    >>> render_box(Sling(184, 348, 18, 49)).box
+    (183, 332, 18, 64)
+    """
+    w_f, h_f = raw.w - 1, raw.h - 1
+    gx, gy = w_f // 10, h_f // 3
+    x0, y0 = raw.x - gx, raw.y - gy
+    x1 = max(raw.x + w_f, x0 + gx * 12)
+    y1 = max(raw.y + h_f, y0 + gy * 4)
+    return Sling(x0, y0, x1 - x0, y1 - y0)
+
+
 def _flat_shaded(image: np.ndarray | None, mask: np.ndarray) -> bool:
-    """Whether the sling's wood is one flat colour (a simulator render), not the game's
-    textured sprite. ``image`` (H, W, 3) uint8 RGB, ``mask`` (H, W) bool."""
+    """Whether the sling's wood is one flat colour (a flat drawing), not the game's textured
+    sprite. ``image`` (H, W, 3) uint8 RGB, ``mask`` (H, W) bool."""
     if image is None:
         return False
     ys, xs = np.nonzero(mask.any(axis=1))[0], np.nonzero(mask.any(axis=0))[0]
