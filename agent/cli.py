@@ -25,6 +25,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "planner.cli",
     "game.cli",
     "benchmarks.cli",
+    "cornershot.eval_cli",
 )
 
 

@@ -12,10 +12,20 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NoReturn
 
 if TYPE_CHECKING:  # the handlers import the agent themselves (start-up time, see above)
     from agent.config import PlayConfig
+
+#: The launch models' names (``game.launch.MODEL_NAMES``, spelled out here so that the parser
+#: does not import the game package; ``tests/test_agent_parts.py`` checks they agree).
+MODEL_CHOICES = ("aibirds2014", "sciencebirds")
+
+
+def _bad(message: str) -> NoReturn:
+    """Bad input: one line on stderr, exit code 2 (as argparse does)."""
+    print(f"cornershot: {message}", file=sys.stderr)
+    raise SystemExit(2)
 
 
 def _env_int(name: str, default: int) -> int:
@@ -25,10 +35,16 @@ def _env_int(name: str, default: int) -> int:
     try:
         return int(raw)
     except ValueError:
-        raise SystemExit(f"cornershot: ${name} must be an integer, got {raw!r}") from None
+        _bad(f"${name} must be an integer, got {raw!r}")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    _add_play(subparsers)
+    _add_demo(subparsers)
+    _add_replay(subparsers)
+
+
+def _add_play(subparsers: argparse._SubParsersAction) -> None:
     play = subparsers.add_parser(
         "play",
         help="play a round against an AIBirds server",
@@ -45,7 +61,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                       help="full: rebound planner + direct + fallback; naive: the official "
                       "naive agent's shots and level order")
     play.add_argument("--max-attempts", type=int, default=3, metavar="N",
-                      help="losses on a level before moving on (default 3)")
+                      help="losses on a level before it is left (default 3; the official 2014 "
+                      "naive agent's own limit is 4)")
     play.add_argument("--time-limit", type=float, default=None, metavar="MIN",
                       help="our own cap on the round in minutes (the server's limit applies too)")
     play.add_argument("--plan-budget", type=float, default=1.0, metavar="S",
@@ -53,11 +70,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     play.add_argument("--deep-budget", type=float, default=5.0, metavar="S",
                       help="seconds for a second, deeper think when the quick plan found only "
                       "the naive shot or missed before (default 5; 0 = never)")
+    play.add_argument("--think-seconds", type=float, default=10.0, metavar="S",
+                      help="the physics policy's think budget per shot, turned into a count "
+                      "of simulated rollouts (default 10)")
+    play.add_argument("--think-workers", type=int, default=1, metavar="N",
+                      help="rollout processes of the physics policy (default 1: in-process)")
     play.add_argument("--dialect", choices=("aibirds", "sciencebirds"), default="aibirds")
     play.add_argument("--timeout", type=float, default=60.0, metavar="S",
                       help="seconds to wait for one reply (safe shots take ~15 s on real servers)")
     play.add_argument("--reconnect-tries", type=int, default=10, metavar="N",
                       help="reconnect attempts (backoff 0.5 s doubling to 30 s) before giving up")
+    play.add_argument("--reconnect-budget", type=float, default=180.0, metavar="S",
+                      help="most seconds all reconnects of the round may take together "
+                      "(default 180)")
+    play.add_argument("--reconnect-timeout", type=float, default=15.0, metavar="S",
+                      help="seconds to wait for a reply after a reconnect, until one comes "
+                      "(default 15; capped by --timeout)")
+    play.add_argument("--launch-model", choices=("auto", *MODEL_CHOICES), default="auto",
+                      help="the game's launch model; auto: from the dialect, the screenshot "
+                      "size and the first flight seen (default)")
     play.add_argument("--out", default=None, metavar="DIR",
                       help="records folder: shots.jsonl, events.jsonl, screenshots, overlays; "
                       "running again with the same DIR resumes")
@@ -66,6 +97,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                       help="print the result as one JSON line (the last line of output)")
     play.set_defaults(func=_play)
 
+
+def _add_demo(subparsers: argparse._SubParsersAction) -> None:
     demo = subparsers.add_parser(
         "demo",
         help="play the bundled levels on the built-in simulator (no game needed)",
@@ -77,10 +110,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     demo.add_argument("--max-attempts", type=int, default=3, metavar="N")
     demo.add_argument("--plan-budget", type=float, default=1.0, metavar="S")
     demo.add_argument("--deep-budget", type=float, default=5.0, metavar="S")
+    demo.add_argument("--launch-model", choices=("default", *MODEL_CHOICES), default="default",
+                      help="the launch model the simulator flies birds with, told to the agent "
+                      "too (default: the simulator's)")
     demo.add_argument("--out", default=None, metavar="DIR", help="also keep the records here")
     demo.add_argument("--json", action="store_true", help="print the result as one JSON line")
     demo.set_defaults(func=_demo)
 
+
+def _add_replay(subparsers: argparse._SubParsersAction) -> None:
     replay = subparsers.add_parser(
         "replay",
         help="offline: vision and the chosen shot for every screenshot in a folder",
@@ -103,7 +141,8 @@ def _config(args: argparse.Namespace) -> PlayConfig:
     try:
         levels = parse_level_spec(args.levels)
     except LevelSpecError as exc:
-        raise SystemExit(f"cornershot: --levels: {exc}") from None
+        _bad(f"--levels: {exc}")
+    model = getattr(args, "launch_model", "auto")
     try:
         return PlayConfig(
             team_id=getattr(args, "team", 28888),
@@ -113,22 +152,31 @@ def _config(args: argparse.Namespace) -> PlayConfig:
             plan_budget_s=args.plan_budget,
             deep_budget_s=args.deep_budget,
             backoff=Backoff(max_tries=getattr(args, "reconnect_tries", 10)),
+            reconnect_budget_s=getattr(args, "reconnect_budget", 180.0),
+            launch_model=None if model in ("auto", "default") else model,
+            think_seconds=getattr(args, "think_seconds", 10.0),
+            think_workers=getattr(args, "think_workers", 1),
         )
     except ValueError as exc:
-        raise SystemExit(f"cornershot: {exc}") from None
+        _bad(str(exc))
 
 
 def _play(args: argparse.Namespace) -> int:
     from agent.report import report
-    from agent.session import play_round
+    from agent.session import play_round, stop_on_signals
     from protocol.client import AgentClient
 
     config = _config(args)
-    client = AgentClient(args.host, args.port, timeout=args.timeout, dialect=args.dialect)
-    result = play_round(
-        client, strategy=args.strategy, config=config, out=args.out,
-        save_images=not args.no_images,
-    )
+    try:
+        client = AgentClient(args.host, args.port, timeout=args.timeout, dialect=args.dialect,
+                             reconnect_timeout=args.reconnect_timeout)
+    except ValueError as exc:
+        _bad(f"play: {exc}")
+    with stop_on_signals():
+        result = play_round(
+            client, strategy=args.strategy, config=config, out=args.out,
+            save_images=not args.no_images,
+        )
     report(result, args.json)
     return result.exit_code
 
@@ -137,7 +185,9 @@ def _demo(args: argparse.Namespace) -> int:
     from agent.demo import run_demo
 
     config = _config(args)
-    return run_demo(config, strategy=args.strategy, out=args.out, as_json=args.json)
+    sim_model = None if args.launch_model == "default" else args.launch_model
+    return run_demo(config, strategy=args.strategy, out=args.out, as_json=args.json,
+                    sim_model=sim_model)
 
 
 def _replay(args: argparse.Namespace) -> int:

@@ -3,12 +3,15 @@
 Starts ``protocol.server.GameServer`` with a ``simulator.backend.SimulatorBackend`` over the
 bundled levels on a free 127.0.0.1 port, plays them through a real ``AgentClient`` (real
 sockets, real protocol bytes), shows a progress bar on stderr and prints the result table.
+The simulator's launch model (its default, or ``--launch-model``) is said on the first line
+and given to the agent, so the agent aims with the physics it is played with.
 """
 
 from __future__ import annotations
 
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from tqdm import tqdm
@@ -16,7 +19,7 @@ from tqdm import tqdm
 from agent.config import PlayConfig
 from agent.levels import LevelStats, select_levels
 from agent.report import report
-from agent.session import play_round, simulator_server
+from agent.session import play_round, simulator_model, simulator_server, stop_on_signals
 from protocol.client import AgentClient
 from simulator.levels import bundled_level_paths
 
@@ -27,19 +30,27 @@ def run_demo(
     strategy: str = "full",
     out: str | Path | None = None,
     as_json: bool = False,
+    sim_model: str | None = None,
 ) -> int:
-    """Play the bundled levels in-process; print the table (or one JSON line); exit code."""
+    """Play the bundled levels in-process; print the table (or one JSON line); exit code.
+
+    ``sim_model`` the simulator's launch model (None: its default); the agent is given the
+    same one."""
     paths = list(bundled_level_paths())
     if not paths:
-        print("cornershot demo: no bundled levels in fixtures/levels", file=sys.stderr)
+        print("cornershot demo: no bundled levels (simulator/data/levels)", file=sys.stderr)
         return 1
+    model = simulator_model(sim_model)
+    config = replace(config, launch_model=model.name)
     n_levels = len(select_levels(config.levels, len(paths)))
     done: set[int] = set()
     won: set[int] = set()
     start = time.monotonic()
-    with simulator_server(paths) as server, tqdm(
+    title = (f"cornershot demo ({strategy}) on {n_levels} bundled levels, simulator launch "
+             f"model {model.name}")
+    with simulator_server(paths, launch_model=model) as server, tqdm(
         total=n_levels, desc="demo", unit="level", file=sys.stderr, leave=False
-    ) as bar:
+    ) as bar, stop_on_signals():
 
         def on_level(stats: LevelStats) -> None:
             if stats.won:
@@ -54,7 +65,7 @@ def run_demo(
         result = play_round(client, strategy=strategy, config=config, out=out,
                             on_level=on_level)
         bar.update(n_levels - bar.n)
-    report(result, as_json, title=f"cornershot demo ({strategy}) on {n_levels} bundled levels")
+    report(result, as_json, title=title)
     if not as_json:
         print(f"{time.monotonic() - start:.1f} s")
     return result.exit_code

@@ -7,9 +7,13 @@ Two orders, both deterministic functions of the per-level statistics:
   still has time, revisit the level with the most to gain — an unwon level first (worth the
   best score another team reached there, or a nominal score), else a won level whose score is
   furthest below the best known score.
-- ``"naive"`` (the official naive agent's order, the baseline): restart on a loss; after a win
-  (or ``max_attempts`` losses) the first unsolved level after the current one, else the first
-  unsolved level, else — only in a time-limited round — simply the next level, cyclically.
+- ``"naive"`` (the official naive agents' order, the baseline; ``ClientNaiveAgent.java`` and
+  the organisers' Science Birds agent): after a loss, restart the level while the losses in a
+  row (counted over the round, not per level, as the official ``failedCounter``) are at most
+  ``naive_restarts`` (2014: 3, Science Birds: 0); else, and after a win, the official
+  ``getNextLevel`` (:func:`official_next_level`) over the open levels; when none is open,
+  only in a time-limited round, the next level cyclically. Our one addition: a level lost
+  ``max_attempts`` times is no longer open, so that a round without a time limit ends.
 
 Levels are numbered from 1 as in the protocol.
 """
@@ -86,6 +90,40 @@ def select_levels(wanted: Sequence[int] | None, n_levels: int) -> tuple[int, ...
     return tuple(lv for lv in wanted if 1 <= lv <= n_levels)
 
 
+def _same_attempt(prev: Mapping[str, Any], rec: Mapping[str, Any]) -> bool:
+    """Whether ``rec`` continues the attempt of ``prev`` (the record before it)."""
+    if prev.get("level") != rec.get("level") or prev.get("attempt") != rec.get("attempt"):
+        return False
+    if prev.get("state_after") in ("WON", "LOST", "CONNECTION_LOST"):
+        return False
+    a, b = prev.get("shot_in_attempt"), rec.get("shot_in_attempt")
+    return isinstance(a, int) and isinstance(b, int) and b > a
+
+
+def official_next_level(current: int | None, levels: Sequence[int],
+                        unsolved: set[int]) -> int | None:
+    """The official naive agents' ``getNextLevel`` over ``levels`` (ascending): the first
+    unsolved level after ``current``; if there is none, the *last* unsolved one at or before it
+    (the first one when ``current`` is the last level or None); None when all are solved.
+
+    >>> official_next_level(2, [1, 2, 3, 4, 5], {1, 4})
+    4
+    >>> official_next_level(4, [1, 2, 3, 4, 5], {1, 2, 4})   # its quirk: the last, not the first
+    4
+    >>> official_next_level(5, [1, 2, 3, 4, 5], {2, 3}), official_next_level(None, [1, 2], {2})
+    (2, 2)
+    """
+    cur = -1 if current is None else current
+    found = None
+    for lv in levels:
+        if lv in unsolved:
+            found = lv
+            if lv <= cur and cur < levels[-1]:
+                continue
+            return lv
+    return found
+
+
 @dataclass
 class LevelStats:
     """What the agent knows about one level (mutable bookkeeping, owned by the chooser)."""
@@ -119,6 +157,42 @@ class LevelStats:
         }
 
 
+#: Once the agent's own clock says the server's time is up, budgets act as if this much were
+#: left: the server decides the end (its termination byte), so the agent plays on until then.
+OVERTIME_S = 30.0
+
+
+@dataclass(frozen=True)
+class RoundClock:
+    """The round's time on the agent's clock (seconds): ``start``, the user's cap ``cap_s``
+    (``--time-limit``; None: none) and the server's limit ``server_s`` (from configure; None:
+    none).
+
+    Only the cap stops the agent (:meth:`cap_left`); the server's limit only shapes budgets
+    (:meth:`left`) and never ends the round before the server does.
+
+    >>> rc = RoundClock(0.0, cap_s=None, server_s=60.0)
+    >>> rc.left(10.0), rc.left(50.0), rc.left(70.0), rc.cap_left(70.0)
+    (50.0, 30.0, 30.0, None)
+    """
+
+    start: float
+    cap_s: float | None = None
+    server_s: float | None = None
+
+    def cap_left(self, now: float) -> float | None:
+        """Seconds left of the user's cap (≤ 0: stop), None without a cap."""
+        return None if self.cap_s is None else self.start + self.cap_s - now
+
+    def left(self, now: float) -> float | None:
+        """Seconds left for budgeting: the cap's, or the server's estimated time (at least
+        :data:`OVERTIME_S` while the server has not ended the round), whichever is less."""
+        values = [v for v in (self.cap_left(now),) if v is not None]
+        if self.server_s is not None:
+            values.append(max(self.start + self.server_s - now, OVERTIME_S))
+        return min(values) if values else None
+
+
 class LevelChooser:
     """Chooses the next level from per-level statistics; see the module docstring.
 
@@ -148,6 +222,7 @@ class LevelChooser:
         max_attempts: int = 3,
         order: str = "gain",
         max_revisits: int | None = None,
+        naive_restarts: int = 3,
     ) -> None:
         self.levels = tuple(dict.fromkeys(int(lv) for lv in levels))
         if not self.levels:
@@ -161,6 +236,9 @@ class LevelChooser:
         self.max_attempts = max_attempts
         self.order = order
         self.max_revisits = max_attempts if max_revisits is None else max_revisits
+        #: the naive order: losses in a row restarted before moving on (see the module)
+        self.naive_restarts = naive_restarts
+        self._failed = 0  # losses since the naive order last moved on
         self.stats: dict[int, LevelStats] = {
             lv: LevelStats(lv, allowed_losses=max_attempts) for lv in self.levels
         }
@@ -181,6 +259,7 @@ class LevelChooser:
             st.won = True
         else:
             st.losses += 1
+            self._failed += 1
         st.score = max(st.score, int(score))
 
     def record_abandon(self, level: int, seconds: float = 0.0) -> None:
@@ -194,30 +273,51 @@ class LevelChooser:
         """The server refused to load the level: never choose it again."""
         self.stats[level].unavailable = True
 
+    def record_cut(self, level: int) -> None:
+        """An attempt cut short by a dropped connection: it counts as an attempt, not a loss
+        (the level is played again after the reconnect)."""
+        self.stats[level].attempts += 1
+
     def restore(self, records: Iterable[Mapping[str, Any]]) -> int:
-        """Replay shot records of an earlier run (see :mod:`agent.records`); return their count."""
+        """Replay shot records of an earlier run (see :mod:`agent.records`); return their count.
+
+        The records are cut into attempts (a new one starts when the level changes or the shot
+        number within the attempt does not go up). An attempt ends as its last shot left it:
+        WON is a win, LOST a loss; one cut by a dropped connection (``CONNECTION_LOST``) an
+        attempt but no loss, as during a run; any other end — the run was killed or stopped
+        mid-attempt — counts as a loss, so a resumed run does not replay it for free.
+        """
         n = 0
+        last: Mapping[str, Any] | None = None
         for rec in records:
             level = rec.get("level")
             if level not in self.stats:
                 continue
             n += 1
+            if last is not None and not _same_attempt(last, rec):
+                self._restore_end(last)
+            last = rec
             st = self.stats[level]
             st.shots += 1
             st.methods.append(str(rec.get("method", "?")))
             if rec.get("decision_s") is not None:
                 st.decision_s.append(float(rec["decision_s"]))
-            state = rec.get("state_after")
-            if state == "WON":
-                st.attempts += 1
-                st.won = True
-            elif state == "LOST":
-                st.attempts += 1
-                st.losses += 1
             score = rec.get("score")
             if isinstance(score, int):
                 st.score = max(st.score, score)
+        if last is not None:
+            self._restore_end(last)
         return n
+
+    def _restore_end(self, rec: Mapping[str, Any]) -> None:
+        """Book an earlier run's attempt by its last record."""
+        st = self.stats[int(rec["level"])]
+        state = rec.get("state_after")
+        st.attempts += 1
+        if state == "WON":
+            st.won = True
+        elif state != "CONNECTION_LOST":
+            st.losses += 1
 
     # --- choice ---------------------------------------------------------------------------
     def open_levels(self) -> list[int]:
@@ -243,6 +343,8 @@ class LevelChooser:
         """
         if time_left_s is not None and time_left_s <= 0:
             return None
+        if self.order == "naive":
+            return self._naive_next(current, time_left_s)
         if current in self.stats and self.stats[current].open:
             return current
         after = self._first_open_after(current)
@@ -250,9 +352,19 @@ class LevelChooser:
             return after
         if time_left_s is None:
             return None
-        if self.order == "naive":
-            return self._naive_cycle(current)
         return self._revisit(best_scores)
+
+    def _naive_next(self, current: int | None, time_left_s: float | None) -> int | None:
+        """The official naive agents' choice (see the module docstring)."""
+        st = self.stats.get(current) if current is not None else None
+        if st is not None and st.open:  # the last attempt there was lost
+            if self._failed <= self.naive_restarts:
+                return current
+            self._failed = 0
+        opened = set(self.open_levels())
+        if opened:
+            return official_next_level(current, self.levels, opened)
+        return None if time_left_s is None else self._naive_cycle(current)
 
     def _first_open_after(self, current: int | None) -> int | None:
         """The first open level after ``current`` in the selection, wrapping round."""

@@ -1,20 +1,29 @@
 """The playing loop: connect, configure, then level after level — see, decide, shoot, settle.
 
 :class:`Agent` plays one round. Each part has its own module: the connection
-(:mod:`agent.connection`: connect, configure, reconnect with backoff), what the game shows
-(:mod:`agent.observe`: screenshots through vision, sling retries, settling), the decision (one
-:class:`strategy.policy.Policy`), the records (:mod:`agent.records`) and which level next
-(:mod:`agent.levels`). Here is only the order of things, and what ends what:
+(:mod:`agent.connection`: connect, configure, reconnect with backoff within a budget), what the
+game shows (:mod:`agent.observe`: screenshots through vision, sling retries, settling), the
+decision (one :class:`strategy.policy.Policy`), the launch model (:mod:`agent.launch_model`),
+the records (:mod:`agent.records`) and which level next (:mod:`agent.levels`). Here is only the
+order of things, and what ends what:
 
 - a shot: observe → ``policy.choose`` → shorten the drag if the server would refuse it
-  (:mod:`agent.drag`) → shoot → settle → record → ``policy.booked``. Vision, the policy and
-  the overlay run inside the resilience boundary (:mod:`agent.guard`): a bug costs that shot a
-  logged fallback (strict mode: it is raised);
+  (:mod:`agent.drag`) → shoot → settle → the flight (calibrate the launch model) → record →
+  ``policy.booked``. Vision, the policy and the overlay run inside the resilience boundary
+  (:mod:`agent.guard`): a bug costs that shot a logged fallback (strict mode: it is raised);
 - an attempt ends WON or LOST, or is over (no sling, its time budget spent, too many shots);
   a bug in the loop itself costs the level (at most ``max_errors`` times);
 - the connection drops (``ConnectionLost``, a timeout, a garbled reply, an ``OSError``) →
-  reconnect with backoff, configure again and replay the level;
-- the termination byte (``ServerTerminated``) → save everything and stop with exit code 0.
+  reconnect with backoff, configure again and replay the level (the cut attempt counts as an
+  attempt, not a loss); a level whose loadLevel goes unanswered is looked up with
+  getCurrentLevel first the next time;
+- the termination byte (``ServerTerminated``) → save everything and stop with exit code 0:
+  the server decides when the round ends, the agent's clock only when the user capped it
+  (``--time-limit``);
+- a record that cannot be written (a full disk) → stop at once, exit code 3;
+- Ctrl-C or SIGTERM (:class:`Interrupted`) → save everything, exit code 130 / 143;
+- no level could be played at all (every one abandoned before a shot reached the server) →
+  exit code 1 with the reasons, not a "done".
 
 Every such event is one log line and one line of ``OUT/events.jsonl``. Screen pixels, y down.
 """
@@ -22,6 +31,7 @@ Every such event is one log line and one line of ``OUT/events.jsonl``. Screen pi
 from __future__ import annotations
 
 import logging
+import signal
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -38,21 +48,34 @@ from agent.connection import (
     RoundInfo,
 )
 from agent.drag import fitted
+from agent.files import RecordsError
 from agent.guard import Guard
-from agent.levels import LevelChooser, LevelStats, select_levels
+from agent.launch_model import FlightCheck, ModelKeeper, trail_of
+from agent.levels import LevelChooser, LevelStats, RoundClock, select_levels
 from agent.observe import AttemptOver, Observation, Observer, See
 from agent.overlay_draw import draw_overlay
 from agent.records import EventLog, ShotLog, ShotRecord
+from agent.resume import remember_tried
 from game.plan import ShotPlan
 from game.scene import Scene
-from protocol.errors import ServerTerminated
+from protocol.errors import RequestTimeout, ServerTerminated
 from protocol.gamestate import GameState
+from strategy.candidates.naive import OFFICIAL_RULES
 from strategy.fallbacks import fallback_plan
 from strategy.policy import Decision, Policy
 
 log = logging.getLogger(__name__)
 
 Draw = Callable[[np.ndarray, Scene, ShotPlan, str], np.ndarray]
+
+
+class Interrupted(KeyboardInterrupt):
+    """The run was asked to stop by signal ``signum`` (SIGINT: Ctrl-C, SIGTERM: ``kill``,
+    ``docker stop``); the round ends as after Ctrl-C, with exit code 128 + ``signum``."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
 
 
 class _Stop(Exception):
@@ -66,7 +89,7 @@ class _Stop(Exception):
 
 class Agent:
     """Plays one round on ``client`` with ``policy``; see the module docstring. Call
-    :meth:`play` once.
+    :meth:`play` once; it closes ``shot_log`` when it is done.
 
     ``see`` is vision (default ``vision.pipeline.analyse``), ``draw`` the overlay of each shot
     (default :func:`agent.overlay_draw.draw_overlay`). ``shot_log`` receives records, images
@@ -95,31 +118,37 @@ class Agent:
         self.guard = Guard(self.events, strict=self.config.strict)
         self.client = client
         self.connection = Connection(client, self.config.team_id, self.config.backoff,
-                                     self.events, sleep)
+                                     self.events, sleep, clock=clock,
+                                     budget_s=self.config.reconnect_budget_s)
         self.observer = Observer(client, self.config, self.events, self.guard, see=see,
                                  clock=clock, sleep=sleep)
+        self.models = ModelKeeper(self.config.launch_model, str(client.dialect), self.events)
         self.draw: Draw = draw or draw_overlay
         self.on_level = on_level
         self.clock = clock
         self.chooser: LevelChooser | None = None
         self.records: list[ShotRecord] = []
         self.decision_s: list[float] = []
-        self._deadline: float | None = None
-        self._start = 0.0
+        self._time = RoundClock(0.0)
         self._loaded: int | None = None  # level shown now, None after (re)connecting
         self._last_level: int | None = None
         self._last_state: GameState = GameState.UNKNOWN
         self._drops: dict[int, int] = {}
+        self._abandoned: dict[int, str] = {}  # level → why it was left without a result
+        self._load_unanswered = False  # a loadLevel went unanswered since it last worked
+        self._open_at_start = 0
         self._bugs = 0
         self._shot_score = 0
+        self._attempt_shots = 0
+        self._flight: FlightCheck | None = None
 
     # --- the round ------------------------------------------------------------------------
     def play(self) -> RoundResult:
-        self._start = self.clock()
+        self._time = RoundClock(self.clock())
         stop_reason, code = "done", 0
         try:
             self._start_round(self.connection.open())
-            stop_reason = self._levels()
+            stop_reason, code = self._levels()
         except ServerTerminated as exc:
             stop_reason = "terminated"
             self.events("terminated",
@@ -133,30 +162,56 @@ class Agent:
         except _Stop as exc:
             stop_reason, code = exc.reason, 1
             self.events(exc.reason, str(exc), logging.ERROR)
-        except KeyboardInterrupt:
-            stop_reason, code = "interrupted", 130
-            self.events("interrupted", "interrupted; records saved")
+        except RecordsError as exc:
+            stop_reason, code = f"records failed: {exc}", 3
+            log.error("stopping: %s", exc)
+        except KeyboardInterrupt as exc:
+            signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
+            stop_reason, code = "interrupted", 128 + int(signum)
+            self.events("interrupted", f"{signal.Signals(signum).name}: stopping; records "
+                        "saved", logging.WARNING, signal=signal.Signals(signum).name)
         finally:
             self.connection.close()
         result = self._result(stop_reason, code)
-        if self.shot_log is not None:
-            self.shot_log.write_summary({**result.to_json(), "stop_reason": result.stop_reason})
+        self._summarise(result)
         return result
 
-    def _levels(self) -> str:
-        """Attempt after attempt until no level is left or the time is up; the stop reason."""
+    def _summarise(self, result: RoundResult) -> None:
+        """``summary.json`` (it agrees with the log: its shot counts are the log's), then the
+        records folder is released. A summary that cannot be written makes the exit code 3."""
+        slog = self.shot_log
+        if slog is None:
+            return
+        summary = {**result.to_json(), "stop_reason": result.stop_reason,
+                   "exit_code": result.exit_code, "shots_logged": slog.next_shot_number() - 1,
+                   "launch_model": result.launch_model}
+        try:
+            try:
+                slog.write_summary(summary)
+            except KeyboardInterrupt:  # a stop signal while wrapping up: write it anyway
+                slog.write_summary(summary)
+        except RecordsError as exc:
+            log.error("%s", exc)
+            if result.exit_code == 0:
+                result.exit_code, result.stop_reason = 3, f"records failed: {exc}"
+        finally:
+            slog.close()
+
+    def _levels(self) -> tuple[str, int]:
+        """Attempt after attempt until no level is left or the time is up; the stop reason and
+        the exit code."""
         while True:
-            left = self._time_left()
-            level = None if left is not None and left <= 0 else self._choose_level()
+            cap = self._time.cap_left(self.clock())
+            level = None if cap is not None and cap <= 0 else self._choose_level()
             if level is None:
-                left = self._time_left()
-                if left is not None and left <= 0:
-                    self.events("time_up", "the round's time is up; stopping", logging.INFO)
-                    return "time limit"
-                return "done"
+                cap = self._time.cap_left(self.clock())
+                if cap is not None and cap <= 0:
+                    self.events("time_up", "the --time-limit is spent; stopping", logging.INFO)
+                    return "time limit", 0
+                return self._done()
             try:
                 self._play_attempt(level)
-            except ServerTerminated:
+            except (ServerTerminated, RecordsError):
                 raise
             except CONNECTION_ERRORS as exc:
                 self._on_drop(exc)
@@ -165,17 +220,30 @@ class Agent:
                     raise
                 self._on_bug(exc)
 
+    def _done(self) -> tuple[str, int]:
+        """Nothing left to play: "done" (exit 0) if a shot reached the server in this run or
+        nothing was open; else the reasons every level was left (exit 1)."""
+        played = any(r.accepted for r in self.records)
+        if played or self._open_at_start == 0 or not self._abandoned:
+            return "done", 0
+        why = "; ".join(f"level {lv}: {r}" for lv, r in sorted(self._abandoned.items()))
+        reason = f"nothing played: every level was abandoned before a shot ({why})"
+        self.events("nothing_played", reason, logging.ERROR)
+        return reason, 1
+
     def _result(self, stop_reason: str, code: int) -> RoundResult:
         levels = [] if self.chooser is None else [
             self.chooser.stats[lv].summary() for lv in self.chooser.levels
         ]
         return RoundResult(levels=levels, stop_reason=stop_reason, exit_code=code,
-                           decision_s=list(self.decision_s), seconds=self.clock() - self._start,
-                           records=list(self.records))
+                           decision_s=list(self.decision_s),
+                           seconds=self.clock() - self._time.start,
+                           records=list(self.records), launch_model=self.models.summary())
 
     def _start_round(self, info: RoundInfo) -> None:
         """After the first configure: the levels to play, what an earlier run already did
-        (the records folder), the round's deadline."""
+        (the records folder: the levels' results and, for the policy, the shots tried), the
+        round's clock and the launch model."""
         n_levels = info.n_levels if info.n_levels > 0 else max(self.config.levels or (0,))
         if n_levels <= 0:
             raise _Stop("the server reports 0 levels and --levels names none", "rejected")
@@ -184,31 +252,64 @@ class Agent:
             raise _Stop(f"none of the requested levels exist (the server has {n_levels})",
                         "rejected")
         self.chooser = LevelChooser(levels, max_attempts=self.config.max_attempts,
-                                    order=self.config.order)
+                                    order=self.config.order,
+                                    naive_restarts=self._naive_restarts())
         if self.shot_log is not None:
-            restored = self.chooser.restore(self.shot_log.records())
-            if restored:
-                won = [lv for lv in levels if self.chooser.stats[lv].won]
-                self.events("resumed", f"resumed from {restored} logged shots; levels won: "
-                            f"{won or 'none'}", logging.INFO, shots=restored, won=won)
-        limits = [m for m in (info.time_limit_min, self.config.time_limit_min) if m]
-        if limits:
-            self._deadline = self._start + 60.0 * min(limits) - self.config.time_margin_s
+            self._resume(self.shot_log, levels)
+        self._open_at_start = len(self.chooser.open_levels())
+        cap = self.config.time_limit_min or None
+        server = info.time_limit_min or None
+        self._time = RoundClock(self._time.start, None if cap is None else 60.0 * cap,
+                                None if server is None else 60.0 * server)
+        self.models.start()
+        self.policy.use_model(self.models.model)
         log.info("configured: round %d, time limit %s min, %d levels; playing %s",
                  info.round_id, info.time_limit_min, n_levels, list(levels))
+
+    def _naive_restarts(self) -> int:
+        """How many losses in a row the naive order restarts: the official agent's of the
+        game being played."""
+        rules = OFFICIAL_RULES.get(self.models.model.name, OFFICIAL_RULES["aibirds2014"])
+        return rules.restarts
+
+    def _model_changed(self) -> None:
+        """The launch model was picked anew or calibrated: the policy aims with it, the naive
+        order follows its game."""
+        self.policy.use_model(self.models.model)
+        if self.chooser is not None:
+            self.chooser.naive_restarts = self._naive_restarts()
+
+    def _resume(self, slog: ShotLog, levels: tuple[int, ...]) -> None:
+        """What an earlier run with this records folder did: torn lines cut, levels booked."""
+        for name, cut in slog.repaired.items():
+            if cut:
+                self.events("records_repaired", f"{name} ended in a torn line ({cut} bytes, a "
+                            "write cut short by a kill); removed it", file=name, bytes=cut)
+        earlier = list(slog.records())
+        restored = self._levels_chooser().restore(earlier)
+        if restored:
+            known = (0 if self.policy.memory is None
+                     else remember_tried(self.policy.memory, earlier))
+            won = [lv for lv in levels if self._levels_chooser().stats[lv].won]
+            self.events("resumed", f"resumed from {restored} logged shots ({known} with a known "
+                        f"outcome, remembered by the policy); levels won: {won or 'none'}",
+                        logging.INFO, shots=restored, remembered=known, won=won)
 
     def _on_drop(self, exc: BaseException) -> None:
         level = self._last_level
         kind = type(exc).__name__
         self.events("connection_lost", f"connection lost during level {level} ({kind}: {exc}); "
                     "reconnecting with backoff", level=level, error=kind)
-        if level is not None and self.chooser is not None and level in self.chooser.stats:
+        chooser = self._levels_chooser()
+        if level is not None and level in chooser.stats:
+            if self._attempt_shots:
+                chooser.record_cut(level)  # the next attempt gets the next number
+                self._attempt_shots = 0
             self._drops[level] = self._drops.get(level, 0) + 1
             if self._drops[level] >= self.config.max_drops_per_level:
-                self.chooser.record_abandon(level)
-                self.events("level_abandoned", f"level {level}: the connection dropped "
-                            f"{self._drops[level]} times; moving on", level=level)
-                self._emit_level(level)
+                self._abandon(level, f"the connection dropped {self._drops[level]} times",
+                              f"level {level}: the connection dropped {self._drops[level]} "
+                              "times; moving on")
         self.connection.reconnect()
         self._loaded = None
         self.observer.forget()
@@ -221,15 +322,24 @@ class Agent:
                     "leaving the level", logging.ERROR, level=level, error=type(exc).__name__)
         if self._bugs >= self.config.max_errors:
             raise _Stop(f"{self._bugs} unexpected errors; stopping", "errors") from exc
-        if level is not None and self.chooser is not None and level in self.chooser.stats:
-            self.chooser.record_abandon(level)
+        if level is not None and level in self._levels_chooser().stats:
+            self._levels_chooser().record_abandon(level)
+            self._abandoned.setdefault(level, f"an unexpected {type(exc).__name__}")
             self._emit_level(level)
         self._loaded = None  # load the next level afresh
         self.observer.forget()
 
+    def _abandon(self, level: int, why: str, message: str, seconds: float = 0.0) -> None:
+        """Leave ``level`` for this pass without a result (one event line)."""
+        self._levels_chooser().record_abandon(level, seconds)
+        self._abandoned.setdefault(level, why)
+        self.events("level_abandoned", message, level=level)
+        self._emit_level(level)
+
     # --- time -----------------------------------------------------------------------------
     def _time_left(self) -> float | None:
-        return None if self._deadline is None else self._deadline - self.clock()
+        """Seconds left for budgets (see :class:`agent.levels.RoundClock`)."""
+        return self._time.left(self.clock())
 
     def _levels_chooser(self) -> LevelChooser:
         if self.chooser is None:  # _start_round runs before any level is played
@@ -254,22 +364,44 @@ class Agent:
     # --- one attempt ----------------------------------------------------------------------
     def _load(self, level: int) -> bool:
         if self._loaded == level and self._last_state in (GameState.WON, GameState.LOST):
-            ok = self.client.restart_level() or self.client.load_level(level)
+            ok = self.client.restart_level() or self._load_level(level)
         else:
-            ok = self.client.load_level(level)
+            ok = self._load_level(level)
         if not ok:
             return False
+        self.connection.answered()  # the game answers again: any outage is over
         self._loaded = level
         self.observer.forget()
         if self.config.zoom_out_on_load:
             self.client.fully_zoom_out()
         return True
 
+    def _load_level(self, level: int) -> bool:
+        """loadLevel; but if an earlier loadLevel went unanswered (some servers accept a
+        reconnect, then ignore loadLevel), first ask what the server shows: the level
+        already being played is not loaded again."""
+        if self._load_unanswered:
+            current = self.client.get_current_level()
+            state = GameState(self.client.get_game_state())
+            if current == level and state == GameState.PLAYING:
+                self.events("load_skipped", f"loadLevel went unanswered before; the server "
+                            f"shows level {level} PLAYING, so playing it as it is", level=level)
+                return True
+        try:
+            ok = self.client.load_level(level)
+        except RequestTimeout:
+            self._load_unanswered = True
+            raise
+        self._load_unanswered = False
+        return ok
+
     def _play_attempt(self, level: int) -> None:
         chooser = self._levels_chooser()
         self._last_level = level
+        self._attempt_shots = 0
         if not self._load(level):
             chooser.mark_unavailable(level)
+            self._abandoned.setdefault(level, "the server would not load it")
             self.events("load_refused", f"the server would not load level {level}; skipping it",
                         level=level)
             self._emit_level(level)
@@ -277,12 +409,11 @@ class Agent:
         attempt = chooser.stats[level].attempts + 1
         t0 = self.clock()
         budget = chooser.level_budget_s(self._time_left())
-        shots = 0
         reloaded = False
         while True:
             state = self.observer.wait_playing(level)
             self._last_state = state
-            if state in (GameState.WON, GameState.LOST) and shots == 0:
+            if state in (GameState.WON, GameState.LOST) and self._attempt_shots == 0:
                 # an end screen before our first shot is the previous level's, not a result
                 if not reloaded:
                     self.events("stale_state", f"level {level} shows {state.name} before any "
@@ -299,16 +430,15 @@ class Agent:
                 return
             spent = self.clock() - t0
             try:
-                self._check_attempt(level, state, shots, spent, budget)
+                self._check_attempt(level, state, self._attempt_shots, spent, budget)
                 seen = self.observer.observe(level)
             except AttemptOver as exc:
-                chooser.record_abandon(level, self.clock() - t0)
-                self.events("level_abandoned", str(exc), level=level)
-                self._emit_level(level)
+                self._abandon(level, str(exc).removeprefix(f"level {level}: "), str(exc),
+                              self.clock() - t0)
                 return
-            shots += 1
+            self._attempt_shots += 1
             plan_budget = self._plan_budget(None if budget is None else budget - spent)
-            state_after = self._shoot(level, attempt, shots, seen, plan_budget)
+            state_after = self._shoot(level, attempt, self._attempt_shots, seen, plan_budget)
             self._last_state = state_after
             if state_after in (GameState.WON, GameState.LOST):
                 self._finish(level, state_after, self.clock() - t0, self._shot_score)
@@ -322,9 +452,9 @@ class Agent:
         if budget is not None and spent > budget and len(self._levels_chooser().open_levels()) > 1:
             raise AttemptOver(f"level {level}: its time budget of {budget:.0f} s is spent; "
                               "moving on")
-        left = self._time_left()
-        if left is not None and left <= 0:
-            raise AttemptOver(f"level {level}: the round's time is up")
+        cap = self._time.cap_left(self.clock())
+        if cap is not None and cap <= 0:
+            raise AttemptOver(f"level {level}: the --time-limit is spent")
         if shots >= self.config.max_shots_per_attempt:
             raise AttemptOver(f"level {level}: {shots} shots and still PLAYING; moving on")
 
@@ -337,6 +467,7 @@ class Agent:
             score = self._my_score(level) if won else 0
         score = max(score, chooser.stats[level].score)
         chooser.record_outcome(level, won=won, score=score, seconds=seconds)
+        self._attempt_shots = 0
         log.info("level %d %s (score %d)", level, "won" if won else "lost", score)
         self._emit_level(level)
 
@@ -369,6 +500,8 @@ class Agent:
 
     def _shoot(self, level: int, attempt: int, shot_in_attempt: int, seen: Observation,
                plan_budget: float) -> GameState:
+        if self.models.on_screenshot(seen.scene.width, seen.scene.height):
+            self._model_changed()
         t = self.clock()
         decision = self._decide(level, attempt, seen, plan_budget)
         decision_s = self.clock() - t
@@ -379,16 +512,19 @@ class Agent:
                         f"drag: {plan.release}", logging.INFO, level=level)
         chooser = self._levels_chooser()
         self.decision_s.append(seen.vision_s + decision_s)
+        model_name = self.models.model.name
+        self._flight = None
 
         def record(accepted: bool, state_after: str, score: int) -> None:
-            chooser.record_shot(level, plan.method, seen.vision_s + decision_s)
             number = (self.shot_log.next_shot_number() if self.shot_log is not None
                       else len(self.records) + 1)
             self._record(seen, ShotRecord.of(
                 number, level, attempt, shot_in_attempt, seen.scene, plan,
                 vision_s=seen.vision_s, decision_s=decision_s, accepted=accepted,
                 state_after=state_after, score=score,
-                fallbacks=seen.fallbacks + decision.fallbacks, choice=decision.choice), plan)
+                fallbacks=seen.fallbacks + decision.fallbacks, choice=decision.choice,
+                launch_model=model_name), plan)
+            chooser.record_shot(level, plan.method, seen.vision_s + decision_s)
 
         accepted = False
         try:
@@ -406,17 +542,44 @@ class Agent:
         except CONNECTION_ERRORS:
             record(accepted, "CONNECTION_LOST", chooser.stats[level].score)
             raise
+        except KeyboardInterrupt:
+            record(accepted, "INTERRUPTED", chooser.stats[level].score)
+            raise
         except Exception:  # a bug in the client: logged here, handled by the round's boundary
             record(accepted, "ERROR", chooser.stats[level].score)
             raise
+        drop: BaseException | None = None
+        if accepted and state_after == GameState.PLAYING:
+            try:
+                self._watch_flight(level, seen.scene, plan)
+            except CONNECTION_ERRORS as exc:  # the shot's outcome is known: record it first
+                drop = exc
         record(accepted, state_after.name, score)
         self._shot_score = score
         self.policy.booked(decision, state_after)
+        if drop is not None:
+            raise drop
         return state_after
 
+    def _watch_flight(self, level: int, scene: Scene, plan: ShotPlan) -> None:
+        """Where the server shows the flight (Science Birds' ground truth): check the launch
+        model against it and calibrate (:class:`agent.launch_model.ModelKeeper`)."""
+        if scene.sling is None or not self.client.dialect.is_science_birds:
+            return
+        truth = self.guard.run("ground_truth", self.client.get_ground_truth_without_screenshot,
+                               lambda error: None, instead="no flight seen", level=level)
+        trail = trail_of(truth) if truth is not None else []
+        if trail:
+            changed, self._flight = self.models.on_flight(trail, scene.sling.box, plan.release)
+            if changed:
+                self._model_changed()
+
     def _record(self, seen: Observation, record: ShotRecord, plan: ShotPlan) -> None:
-        """Keep the record; with a shot log, append it with its screenshot and overlay."""
+        """Keep the record; with a shot log, append it with its screenshot and overlay
+        (:class:`RecordsError` when the record cannot be written: nothing is kept then)."""
         slog = self.shot_log
+        if self._flight is not None:
+            record = replace(record, flight=self._flight.to_json())
         if slog is not None and slog.save_images:
             screenshot = slog.save_png(seen.image, slog.image_path(record.shot, record.level,
                                                                    "screen"))
@@ -426,11 +589,8 @@ class Agent:
             overlay = None if drawn is None else slog.save_png(
                 drawn, slog.image_path(record.shot, record.level, "overlay"))
             record = replace(record, screenshot=screenshot, overlay=overlay)
-        self.records.append(record)
         if slog is not None:
-            try:
-                slog.append(record)
-            except OSError as exc:
-                log.error("could not append to the shot log: %s", exc)
+            slog.append(record)
+        self.records.append(record)
         log.info("level %d shot %d: %s %s → %s", record.level, record.shot_in_attempt,
                  record.method, record.interval_deg or "", record.state_after)

@@ -17,6 +17,7 @@ BENCHMARKS: dict[str, str] = {
     "vision": "benchmarks.vision",
     "sim": "benchmarks.sim",
     "agent": "benchmarks.agent", "fidelity": "benchmarks.fidelity", "launch": "benchmarks.launch",
+    "records": "benchmarks.records",
     "reconstruct": "benchmarks.reconstruct",
 }
 

@@ -18,7 +18,7 @@ import pytest
 
 from agent.config import PlayConfig
 from agent.connection import Backoff
-from agent.session import play_round
+from agent.session import play_round, simulator_model
 from protocol import errors
 from protocol.client import AgentClient
 from protocol.server import GameServer
@@ -42,18 +42,22 @@ def plain_levels() -> list[Path]:
     return paths
 
 
+#: The launch model the simulator flies with (its default); every round here is told it.
+SIM_MODEL = simulator_model()
+
+
 def _server(paths, backend_cls=None, **kw) -> GameServer:
     from simulator.backend import SimulatorBackend
     from simulator.levels import load_levels
 
     levels = load_levels(paths)
     cls = backend_cls or SimulatorBackend
-    return GameServer(lambda: cls(levels), port=0, **kw).start()
+    return GameServer(lambda: cls(levels, launch_model=SIM_MODEL), port=0, **kw).start()
 
 
 def _config(**kw) -> PlayConfig:
     base = dict(max_attempts=1, plan_budget_s=1.0, backoff=FAST_BACKOFF, settle_poll_s=0.05,
-                strict=True)
+                strict=True, launch_model=SIM_MODEL.name)
     base.update(kw)
     return PlayConfig(**base)
 
@@ -273,7 +277,7 @@ def test_play_command_json_last_line(plain_levels, capsys, tmp_path):
     with _server(plain_levels[:1]) as server:
         code = main(["play", "--port", str(server.address[1]), "--levels", "1",
                      "--max-attempts", "1", "--plan-budget", "0.5", "--out", str(tmp_path),
-                     "--json"])
+                     "--launch-model", SIM_MODEL.name, "--json"])
     assert code == 0
     last = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert set(last) == {"levels_won", "total_score", "levels"}

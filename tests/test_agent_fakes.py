@@ -19,6 +19,7 @@ from game.plan import ShotPlan
 from game.scene import Pig, Scene, Sling
 from protocol.errors import ConnectionLost, ServerTerminated
 from protocol.gamestate import GameState
+from protocol.messages import Dialect
 from strategy.memory import ShotMemory
 from strategy.policy import Policy
 
@@ -47,6 +48,9 @@ class FakeClient:
     connect_failures: int = 0
     best: list[int] | None = None
     score_per_bird: int = 10_000
+    dialect: Dialect = Dialect.AIBIRDS
+    #: screen points of each flight, served as the ground truth's Trajectory (sciencebirds)
+    trail: list[tuple[float, float]] | None = None
 
     def __post_init__(self) -> None:
         self.calls: dict[str, int] = {}
@@ -150,6 +154,18 @@ class FakeClient:
     def get_best_scores(self) -> list[int]:
         self._call("get_best_scores")
         return list(self.best) if self.best is not None else list(self.scores)
+
+    def get_current_level(self) -> int:
+        self._call("get_current_level")
+        return self.level
+
+    def get_ground_truth_without_screenshot(self, noisy: bool = False) -> list[dict]:
+        self._call("get_ground_truth_without_screenshot")
+        features = [] if self.trail is None else [{
+            "type": "Feature", "geometry": {"type": "MultiPoint",
+                                            "coordinates": [list(p) for p in self.trail]},
+            "properties": {"id": "trajectory", "label": "Trajectory"}}]
+        return [{"type": "FeatureCollection", "features": features}]
 
 
 def fake_see(image: np.ndarray) -> Scene:

@@ -45,6 +45,12 @@ def run(client, decide=decide_full, out=None, clock=None, draw=None, see=fake_se
     return agent, agent.play()
 
 
+def _events(folder) -> list[dict]:
+    """The event lines of a records folder, without the launch model's (said at every start)."""
+    lines = [json.loads(x) for x in (folder / "events.jsonl").read_text().splitlines()]
+    return [e for e in lines if e["event"] != "launch_model"]
+
+
 def test_full_wins_rebound_levels_naive_does_not():
     levels = [REBOUND_DX, REBOUND_DX, DIRECT_DX]
     _, full = run(FakeClient(levels))
@@ -165,8 +171,9 @@ def test_failing_vision_is_a_scene_without_a_sling_or_raises_when_strict():
         raise ValueError("bad pixels")
 
     _, result = run(FakeClient([REBOUND_DX]), see=broken_see, strict=False)
-    assert result.exit_code == 0 and not result.levels[0]["won"]
-    assert result.levels[0]["shots"] == 0
+    assert not result.levels[0]["won"] and result.levels[0]["shots"] == 0
+    # nothing could be played: not a "done" with exit 0
+    assert result.exit_code == 1 and result.stop_reason.startswith("nothing played")
     with pytest.raises(ValueError, match="bad pixels"):
         run(FakeClient([REBOUND_DX]), see=broken_see)
 
@@ -192,7 +199,7 @@ def test_connection_lost_mid_level_reconnects_and_resumes(tmp_path):
     assert client.calls["configure"] == 2 and client.calls["connect"] == 2
     # after the reconnect level 1 is replayed from the start
     assert [c[1] for c in client.log if c[0] == "load_level"] == [1, 1, 2]
-    events = [json.loads(x) for x in (tmp_path / "events.jsonl").read_text().splitlines()]
+    events = _events(tmp_path)
     assert [e["event"] for e in events][:2] == ["connection_lost", "reconnected"]
     shots = [json.loads(x) for x in (tmp_path / "shots.jsonl").read_text().splitlines()]
     # every shot is logged: 1 before the drop, the cut one (marked), 3 after, then level 2
@@ -249,14 +256,25 @@ def test_time_left_is_spent_revisiting_the_level_with_most_to_gain():
 
 
 def test_time_limit_stops_the_round():
-    clock = FakeClock(tick=2.0)  # every clock reading costs 2 s of a 1-minute round
-    client = FakeClient([None] * 6, time_limit_min=1)
-    _, result = run(client, clock=clock, max_attempts=3)
+    clock = FakeClock(tick=2.0)  # every clock reading costs 2 s of a 1-minute cap
+    client = FakeClient([None] * 6)
+    _, result = run(client, clock=clock, max_attempts=3, time_limit_min=1)
     assert result.stop_reason == "time limit" and result.exit_code == 0
     loads = [c[1] for c in client.log if c[0] in ("load_level", "restart_level")]
     assert len(loads) < 6 * 3
     # the per-level budget moved the agent on before the first level's 3 attempts were used
     assert [c[1] for c in client.log if c[0] == "load_level"][:2] == [1, 2]
+
+
+def test_the_server_not_the_agent_clock_ends_the_round():
+    """The server's 1-minute limit shapes budgets, but only its termination byte ends the
+    round: the agent plays on past its own estimate of the end (here 80+ s) until the server
+    says so (before: it stopped 5 s before its own estimate)."""
+    clock = FakeClock(tick=2.0)
+    client = FakeClient([None] * 6, time_limit_min=1, terminate=("shoot", 40))
+    _, result = run(client, clock=clock, max_attempts=3)
+    assert result.stop_reason == "terminated" and result.exit_code == 0
+    assert len(client.shots) == 39 and result.seconds > 80
 
 
 def test_no_time_limit_means_no_revisits():
@@ -429,7 +447,7 @@ def test_memory_explores_when_every_plan_missed(tmp_path):
     # the policy thought deep once, worked each idea out once, and said so in the event log
     assert policy.thinker.calls == [("quick", 1.0), ("quick", 4.0), ("arc", 4.0), ("fan", 4.0),
                                     ("sweep", 4.0), ("explore", 1.0)]
-    events = [json.loads(x)["event"] for x in (tmp_path / "events.jsonl").read_text().splitlines()]
+    events = [e["event"] for e in _events(tmp_path)]
     assert events == ["deep_think", "arc_ideas", "fan_ideas", "sweep_ideas", "explore"]
 
 

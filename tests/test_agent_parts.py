@@ -14,11 +14,13 @@ from test_agent_fakes import SLING, FakeThinker, make_plan
 from agent.connection import Backoff, ReconnectFailed, reconnect
 from agent.levels import LevelChooser, LevelSpecError, parse_level_spec, select_levels
 from agent.overlay_draw import draw_overlay
+from game.launch import get_model
 from game.plan import PlanError, ShotPlan
 from game.scene import Pig, Scene
 from protocol.errors import ConnectionLost, ServerTerminated
 from protocol.gamestate import GameState
 from strategy import fallbacks
+from strategy.candidates.naive import OfficialNaive
 from strategy.fallbacks import default_plan, fallback_plan
 from strategy.ladder import NoShotError
 from strategy.memory import ShotMemory
@@ -171,7 +173,9 @@ def test_fallback_is_the_naive_shot_then_the_default_lob(monkeypatch):
 def test_make_policy_builds_the_naive_and_the_full_policy():
     naive, full = make_policy("naive", seed=3), make_policy("full", deep_budget_s=2.0)
     assert naive.memory is None and full.memory is not None and full.deep_budget_s == 2.0
-    assert isinstance(naive.thinker, RuleThinker) and naive.thinker.strategy == "naive"
+    assert isinstance(naive.thinker, OfficialNaive) and naive.thinker.rules.game == "aibirds2014"
+    sb = make_policy("naive", model=get_model("sciencebirds"))
+    assert sb.thinker.rules.game == "sciencebirds"
     with pytest.raises(ValueError, match="strategy"):
         make_policy("clever")
     with pytest.raises(ValueError, match="idea"):
@@ -184,7 +188,8 @@ def test_naive_policy_decides_every_scene_afresh_with_one_random_stream():
     policy = make_policy("naive", seed=0)
     plans = [policy.choose(1, 1, _scene(), 1.0).plan for _ in range(12)]
     assert {p.method for p in plans} == {"naive"}
-    assert len({p.target for p in plans}) == 2  # the random pig varies from shot to shot
+    picked = {p.reason.split("random pig ")[1][0] for p in plans}
+    assert picked == {"1", "2"}  # the random pig varies from shot to shot
     again = make_policy("naive", seed=0)
     shots = [(p.target, p.dx, p.dy, p.tap_ms) for p in plans]
     assert [(p.target, p.dx, p.dy, p.tap_ms) for p in
@@ -360,3 +365,10 @@ def test_fit_region_keeps_the_direction_and_passes_the_2014_region_check():
         short.dx, short.dy)
     normal = make_plan("direct", -50)
     assert fitted(normal) is normal
+
+
+def test_the_command_line_knows_every_launch_model():
+    from agent.commands import MODEL_CHOICES
+    from game.launch import MODEL_NAMES
+
+    assert MODEL_CHOICES == MODEL_NAMES

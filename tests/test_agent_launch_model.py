@@ -1,0 +1,117 @@
+"""The agent plays with the launch model of the game (issue 11, items 2 and 5): picked from the
+dialect and the screenshot size, checked against the first flight the server shows, calibrated
+between shots, overridden by ``--launch-model``, said in the log and in ``summary.json``.
+
+The games here are the simulator in process (:class:`protocol.local.LocalClient`), speaking
+the Science Birds dialect (whose ground truth carries the flight) while flying birds with one
+model or the other — the case ``cornershot serve --dialect sciencebirds`` makes today.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+
+import pytest
+from test_agent_fakes import FakeClient
+
+from agent.config import PlayConfig
+from agent.launch_model import ModelKeeper, free_flight, trail_of
+from agent.records import EventLog
+from agent.session import bundled_levels, play_round
+from game.launch import get_model
+from protocol.local import LocalClient
+from protocol.messages import Dialect
+from simulator.backend import SimulatorBackend
+from simulator.levels import load_levels
+
+SLING = (179, 262, 18, 73)
+
+
+@pytest.fixture(scope="module")
+def btc_levels():
+    return load_levels(bundled_levels("btc_0[12]*.xml"))  # naive loses them: several shots
+
+
+def _play(levels, sim_model: str, tmp_path, **cfg):
+    client = LocalClient(lambda: SimulatorBackend(levels, launch_model=sim_model),
+                         dialect="sciencebirds")
+    config = PlayConfig(**{"max_attempts": 1, "strict": True, **cfg})
+    result = play_round(client, strategy="naive", config=config, out=tmp_path,
+                        save_images=False)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    return result, summary
+
+
+def test_the_first_flight_picks_the_model_the_game_flies_with(btc_levels, tmp_path):
+    """The dialect says Science Birds, the birds fly the 2014 model: the first flight the
+    ground truth shows fits the 2014 model, and from then on the agent aims with it."""
+    result, summary = _play(btc_levels, "aibirds2014", tmp_path)
+    models = [r.launch_model for r in result.records]
+    assert models[0] == "sciencebirds" and set(models[1:]) == {"aibirds2014"}
+    assert summary["launch_model"]["name"] == "aibirds2014"
+    assert summary["launch_model"]["why"].startswith("the first flight fits aibirds2014 best")
+    flights = [r.flight for r in result.records if r.flight]
+    assert flights[0]["error_px"] > 3 and all(f["calibrated_error_px"] < 1 for f in flights)
+    events = [json.loads(x) for x in (tmp_path / "events.jsonl").read_text().splitlines()]
+    said = [e["model"] for e in events if e["event"] == "launch_model"]
+    assert said == ["sciencebirds", "aibirds2014"]
+
+
+def test_the_science_birds_model_predicts_the_simulated_science_birds_flight(btc_levels,
+                                                                             tmp_path):
+    result, summary = _play(btc_levels, "sciencebirds", tmp_path)
+    assert {r.launch_model for r in result.records} == {"sciencebirds"}
+    flights = [r.flight for r in result.records if r.flight]
+    assert len(flights) >= 2 and all(f["error_px"] < 1.5 for f in flights)
+    assert summary["launch_model"]["flights"] == flights
+
+
+def test_launch_model_option_overrides_the_choice(btc_levels, tmp_path):
+    result, summary = _play(btc_levels, "aibirds2014", tmp_path, launch_model="sciencebirds")
+    assert {r.launch_model for r in result.records} == {"sciencebirds"}
+    assert summary["launch_model"]["why"] == "--launch-model"
+
+
+def test_screenshot_size_and_dialect_pick_the_model():
+    events = EventLog(None)
+    keeper = ModelKeeper(None, "aibirds", events)
+    assert keeper.model.name == "aibirds2014"
+    assert keeper.on_screenshot(640, 480) and keeper.model.name == "sciencebirds"
+    assert not keeper.on_screenshot(840, 480)  # the first screenshot decided
+    fixed = ModelKeeper("aibirds2014", "sciencebirds", events)
+    assert not fixed.on_screenshot(640, 480) and fixed.model.name == "aibirds2014"
+
+
+def test_a_bounce_is_not_part_of_the_flight_and_odd_ground_truth_has_no_trail():
+    model = get_model("aibirds2014")
+    release = (-491, 539)
+    flight = model.fly(SLING, release)
+    xs = range(int(flight.origin[0]) + 20, 700, 15)
+    trail = [(x, float(flight.y_at(x))) for x in xs]
+    bounce = [(715.0, trail[-1][1] - 30.0), (730.0, trail[-1][1] - 50.0)]
+    assert free_flight(trail + bounce) == trail
+    assert trail_of({"features": "nonsense"}) == [] and trail_of(None) == []
+    assert trail_of([{"features": [{"properties": {"label": "Trajectory"},
+                                    "geometry": {"coordinates": [[1, 2], [3, "x"]]}}]}]) == []
+
+
+def test_a_client_without_ground_truth_is_never_asked_for_it(caplog):
+    """The 2014 server has no ground truth: in the aibirds dialect the agent never asks."""
+    from test_agent_fakes import REBOUND_DX, FakeClock, decide_full, fake_policy, fake_see
+
+    from agent.loop import Agent
+
+    client = FakeClient([None, REBOUND_DX], birds=2, trail=[(200.0, 250.0)] * 9)
+    clock = FakeClock()
+    caplog.set_level(logging.INFO)
+    Agent(client, fake_policy(decide_full), see=fake_see,
+          config=PlayConfig(strict=True, settle_poll_s=0.01), draw=lambda *a: a[0],
+          clock=clock, sleep=clock.sleep).play()
+    assert "get_ground_truth_without_screenshot" not in client.calls
+    client = FakeClient([None], birds=2, trail=[(200.0, 250.0)] * 9,
+                        dialect=Dialect.SCIENCEBIRDS)
+    Agent(client, fake_policy(decide_full), see=fake_see,
+          config=PlayConfig(strict=True, settle_poll_s=0.01), draw=lambda *a: a[0],
+          clock=clock, sleep=clock.sleep).play()
+    assert client.calls["get_ground_truth_without_screenshot"] >= 1
