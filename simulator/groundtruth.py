@@ -39,7 +39,7 @@ from typing import Literal
 import numpy as np
 
 from game.launch.aibirds2014 import reference_point
-from simulator.render import _EDGE, _FILL, PALETTE
+from simulator.render_sprites import COLOUR_SHARES, colour_shares
 from simulator.view import SceneView, Sprite, circle_polygon, queue_px
 
 Labels = Literal["plain", "dev"]
@@ -65,11 +65,14 @@ def colour_code(rgb: tuple[int, int, int]) -> int:
 
 
 def _colormap(kind: str) -> list[dict]:
-    fill = PALETTE[_FILL.get(kind, kind)]
-    edge = PALETTE.get(_EDGE.get(kind, ""), PALETTE["pig_edge"] if kind == "pig" else
-                       PALETTE["bird_edge"])
-    return [{"color": colour_code(fill), "percent": 0.9},
-            {"color": colour_code(edge), "percent": 0.1}]
+    """The sprite's colours as the screenshots draw them (the game look), merged by 8-bit code,
+    largest share first: what a client that classifies objects by colour expects."""
+    shares: dict[int, float] = {}
+    for rgb, share in colour_shares(kind if kind in COLOUR_SHARES else "egg"):
+        code = colour_code(rgb)
+        shares[code] = shares.get(code, 0.0) + share
+    return [{"color": code, "percent": round(share, 4)}
+            for code, share in sorted(shares.items(), key=lambda kv: (-kv[1], kv[0]))]
 
 
 def _snake(name: str) -> str:
@@ -192,8 +195,7 @@ def ground_truth(view: SceneView, noise: np.random.Generator | None = None,
 
 
 def _colormap_sling() -> list[dict]:
-    return [{"color": colour_code(PALETTE["sling"]), "percent": 0.8},
-            {"color": colour_code(PALETTE["sling_dark"]), "percent": 0.2}]
+    return _colormap("sling")
 
 
 def _disk(rng: np.random.Generator, radius: float, n: int = 1) -> np.ndarray:

@@ -249,3 +249,30 @@ def test_vision_finds_sling_and_pigs_of_every_bundled_level_within_2_px(path) ->
     assert len(scene.pigs) == len(expected)
     for ex, ey, _ in expected:
         assert min(np.hypot(p.x - ex, p.y - ey) for p in scene.pigs) <= 2
+
+
+def test_ground_truth_colour_maps_are_the_colours_the_screenshot_shows(
+        backend: SimulatorBackend) -> None:
+    """A client that classifies ground-truth objects by their colour map (the organisers'
+    readers do) must find the object's dominant colour inside its polygon on the screenshot."""
+    from simulator.groundtruth import colour_code
+
+    image = backend.screenshot()
+    codes = ((image[..., 0] >> 5) << 5) | ((image[..., 1] >> 5) << 2) | (image[..., 2] >> 6)
+    features = json.loads(ground_truth_json(backend.view()))[0]["features"]
+    checked = 0
+    for f in features:
+        props = f["properties"]
+        if f["geometry"].get("type") != "Polygon" or "type" not in props:
+            continue  # the sling's box is mostly sky: its colours are checked by vision
+        ring = np.asarray(f["geometry"]["coordinates"][0], np.int32)
+        inside = np.zeros(image.shape[:2], np.uint8)
+        cv2.fillPoly(inside, [ring], 1)
+        seen = codes[inside.astype(bool)]
+        if seen.size < 20:  # a sliver on the screen edge
+            continue
+        top = props["colormap"][0]["color"]
+        assert np.mean(seen == top) >= 0.25, (props.get("type"), top, np.bincount(seen).argmax())
+        checked += 1
+    assert checked >= 6
+    assert colour_code((255, 255, 255)) == 255
