@@ -9,6 +9,11 @@
 - :meth:`Observer.wait_playing` — poll until the level is playing (reloading it from a menu);
 - :meth:`Observer.settle` — after a shot, poll until WON/LOST or two screenshots agree, and
   keep that still screenshot for the next look.
+
+:class:`SeenWorld` is the agent's world source for the physics policy
+(:data:`strategy.physics.sight.WorldSource`): the scene as a simulator level, rebuilt by
+:mod:`simulator.reconstruct` from the server's ground truth (messages 61–64) where the server
+answers it, else from vision's scene — never from a level file.
 """
 
 from __future__ import annotations
@@ -23,7 +28,10 @@ from agent.connection import GameClient
 from agent.guard import Guard
 from agent.records import EventLog
 from game.scene import Scene, Sling
+from protocol.errors import ConnectionLost, ProtocolError, ReplyMismatch, ServerTerminated
 from protocol.gamestate import GameState
+from simulator.reconstruct import ReconstructError, level_from_ground_truth, level_from_scene
+from strategy.physics.sight import Sight, SightError
 from vision.pipeline import analyse
 
 See = Callable[[np.ndarray], Scene]
@@ -159,3 +167,76 @@ class Observer:
                 self._pending = None
                 return state
             self.sleep(self.config.settle_poll_s)
+
+
+#: Ground truth that fails this many times in a row is not asked for again this game.
+TRUTH_FAILURES = 2
+
+
+def trail_of(gt: object) -> tuple[tuple[float, float], ...]:
+    """The last flight's points (screen px, y down) of a ground truth's ``Trajectory``.
+
+    >>> trail_of([{"features": [{"properties": {"label": "Trajectory"},
+    ...            "geometry": {"type": "MultiPoint", "coordinates": [[1, 2], [3, 4]]}}]}])
+    ((1.0, 2.0), (3.0, 4.0))
+    """
+    colls = gt if isinstance(gt, list) else [gt]
+    for coll in colls:
+        for f in (coll.get("features") or []) if isinstance(coll, dict) else []:
+            if isinstance(f, dict) and (f.get("properties") or {}).get("label") == "Trajectory":
+                try:
+                    return tuple((float(x), float(y)) for x, y in f["geometry"]["coordinates"])
+                except (KeyError, TypeError, ValueError):
+                    return ()
+    return ()
+
+
+class SeenWorld:
+    """The agent's world source (module docstring): ``client`` the game connection,
+    ``truth`` whether to ask it for ground truth (the Science Birds servers and ours answer;
+    the 2014 Chrome server does not: say False there), ``vision`` whether to rebuild the
+    scene from vision where there is no ground truth; ``events`` the event log."""
+
+    def __init__(self, client: GameClient, *, truth: bool = True, vision: bool = True,
+                 events: EventLog | None = None) -> None:
+        self.client = client
+        self.truth = truth
+        self.vision = vision
+        self.events = events
+        self._failures = 0
+
+    def _note(self, event: str, message: str) -> None:
+        if self.events is not None:
+            self.events(event, message)
+
+    def __call__(self, scene: Scene) -> Sight | None:
+        if self.truth:
+            sight = self._from_truth(scene)
+            if sight is not None:
+                return sight
+        if not self.vision or scene.sling is None:
+            return None
+        try:
+            return Sight(level_from_scene(scene), scene.width, scene.height, source="vision")
+        except (ReconstructError, SightError, ValueError) as exc:
+            self._note("no_world", f"the scene could not be rebuilt from vision ({exc})")
+            return None
+
+    def _from_truth(self, scene: Scene) -> Sight | None:
+        try:
+            gt = self.client.get_ground_truth_without_screenshot()
+            level = level_from_ground_truth(gt, scene.width, scene.height)
+            sight = Sight(level, scene.width, scene.height, trail_of(gt), source="truth")
+        except (ConnectionLost, ServerTerminated, ReplyMismatch):
+            raise   # the connection's business (the agent reconnects or stops)
+        except (ProtocolError, ReconstructError, SightError, ValueError) as exc:
+            self._failures += 1
+            if self._failures >= TRUTH_FAILURES:
+                self.truth = False
+                self._note("no_truth", f"ground truth failed {self._failures} times ({exc}); "
+                           "rebuilding the scene from vision from now on")
+            else:
+                self._note("no_truth", f"ground truth failed ({exc}); vision this time")
+            return None
+        self._failures = 0
+        return sight

@@ -4,9 +4,12 @@ Drawn on a copy of the (H, W, 3) uint8 RGB screenshot, screen pixels (y down):
 
 - the sling box (yellow) and its reference point; the release point and the pull line (white);
 - pigs (green circles), TNT (orange boxes); the target (red cross-hair);
-- the trajectory model's parabola for the chosen launch angle (yellow dots) and, for a planned
-  interval, the parabolas of its two edges (cyan dots) — free flight, so a rebound shot's
-  parabola runs on through the wall it will bounce off;
+- a simulated shot (``plan.predicted``): the bird's simulated path (yellow line) with its
+  contacts — where it bounces, slides or breaks through (red rings, numbered) — and the two
+  runners-up's paths (cyan and magenta), with the predicted pigs and score in the caption;
+- otherwise the trajectory model's parabola for the chosen launch angle (yellow dots) and, for
+  a planned interval, the parabolas of its two edges (cyan dots) — free flight, so a rebound
+  shot's parabola runs on through the wall it will bounce off;
 - a caption bar at the top with level, method, interval, tap time and state after.
 """
 
@@ -26,6 +29,7 @@ GREEN = (40, 255, 80)
 WHITE = (255, 255, 255)
 ORANGE = (255, 140, 0)
 BLACK = (0, 0, 0)
+MAGENTA = (255, 60, 255)
 
 
 def _parabola(sling: SlingBox, launch_deg: float, width: int, height: int
@@ -70,12 +74,32 @@ def draw_overlay(image: np.ndarray, scene: Scene, plan: ShotPlan | None, label: 
     for tnt in scene.tnt:
         x, y, w, h = tnt.bbox
         draw.rectangle((x, y, x + w, y + h), outline=ORANGE, width=2)
+    if plan is not None and plan.predicted is not None:
+        _draw_simulated(draw, plan)
+        pred = plan.predicted
+        label = (f"{label}  predicted {pred.pigs_killed}/{pred.pigs_before} pigs, {pred.score} "
+                 f"pts, wins in {pred.win_share:.0%} of {pred.worlds} worlds").strip()
     if plan is not None:
-        _draw_plan(draw, plan, box, width, height)
+        _draw_plan(draw, plan, box if plan.predicted is None else None, width, height)
     if label:
         draw.rectangle((0, 0, width, 13), fill=BLACK)
         draw.text((3, 1), label, fill=WHITE)
     return np.asarray(pic)
+
+
+def _draw_simulated(draw: ImageDraw.ImageDraw, plan: ShotPlan) -> None:
+    """The runners-up's simulated paths, then the chosen one's with its numbered contacts."""
+    for cand, colour in zip(plan.candidates[1:3], (CYAN, MAGENTA)):
+        if len(cand.path) > 1:
+            draw.line([tuple(p) for p in cand.path], fill=colour, width=1)
+    pred = plan.predicted
+    if pred is None:
+        return
+    if len(pred.path) > 1:
+        draw.line([tuple(p) for p in pred.path], fill=YELLOW, width=2)
+    for i, (x, y) in enumerate(pred.contacts[:6], start=1):
+        draw.ellipse((x - 5, y - 5, x + 5, y + 5), outline=RED, width=2)
+        draw.text((x + 6, y - 12), str(i), fill=RED)
 
 
 def _draw_plan(draw: ImageDraw.ImageDraw, plan: ShotPlan, box: SlingBox | None, width: int,

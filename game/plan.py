@@ -34,6 +34,71 @@ class PlanError(ValueError):
     """A shot plan whose fields do not fit together (the message says what was expected)."""
 
 
+Path = tuple[tuple[float, float], ...]
+
+
+def _path_json(points: Path) -> list[list[float]]:
+    return [[round(x, 1), round(y, 1)] for x, y in points]
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """What the simulation predicts for a plan: ``pigs_killed`` of ``pigs_before``, the shot's
+    ``score``, ``robust_value`` its low-quantile value over ``worlds`` simulated worlds (the
+    nominal one and the perturbed ones), ``win_share`` the share of those worlds it clears the
+    level in, ``rollouts`` the decision's simulated shots; ``path`` the bird's simulated flight
+    and ``contacts`` where it touches something (screen px, y down)."""
+
+    pigs_before: int
+    pigs_killed: int
+    score: int
+    robust_value: float
+    worlds: int
+    win_share: float
+    rollouts: int
+    path: Path = ()
+    contacts: Path = ()
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.pigs_killed <= self.pigs_before:
+            raise PlanError(f"Prediction: expected 0 <= pigs killed <= pigs before, got "
+                            f"{self.pigs_killed} of {self.pigs_before}")
+        if not 0.0 <= self.win_share <= 1.0 or self.worlds < 1 or self.rollouts < 0:
+            raise PlanError(f"Prediction: expected a win share in [0, 1], worlds >= 1 and "
+                            f"rollouts >= 0, got {self.win_share}, {self.worlds}, {self.rollouts}")
+
+    def to_json(self) -> dict[str, Any]:
+        return {"pigs_before": self.pigs_before, "pigs_killed": self.pigs_killed,
+                "score": self.score, "robust_value": self.robust_value, "worlds": self.worlds,
+                "win_share": self.win_share, "rollouts": self.rollouts,
+                "path": _path_json(self.path), "contacts": _path_json(self.contacts)}
+
+
+@dataclass(frozen=True)
+class CandidateSummary:
+    """One simulated candidate of a decision: how it was proposed (``kind``), its ``release``
+    point (screen px) and ``tap_ms``, its predicted pigs killed and score in the nominal world,
+    its ``robust_value``; the runners-up also carry their simulated ``path`` and ``contacts``."""
+
+    kind: str
+    release: tuple[int, int]
+    tap_ms: int
+    pigs_killed: int
+    score: int
+    robust_value: float
+    path: Path = ()
+    contacts: Path = ()
+
+    def to_json(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"kind": self.kind, "release": list(self.release),
+                               "tap_ms": self.tap_ms, "pigs_killed": self.pigs_killed,
+                               "score": self.score, "robust_value": self.robust_value}
+        if self.path:
+            out["path"] = _path_json(self.path)
+            out["contacts"] = _path_json(self.contacts)
+        return out
+
+
 @dataclass(frozen=True)
 class ShotPlan:
     """One chosen shot and why.
@@ -44,7 +109,11 @@ class ShotPlan:
     of the integer ``release`` point (absolute screen px); ``focus`` (fx, fy) the reference
     point in whole px; ``dx, dy`` = release − focus; ``tap_ms`` ms after release (0 = none);
     ``reason`` one line; ``decision_s`` the wall time of the decision; ``bird`` the bird type
-    assumed; ``log`` what was tried, one line per candidate.
+    assumed; ``log`` what was tried, one line per candidate; ``sling`` the sling box the plan
+    was made from (x, y, w, h px; None if not known); ``predicted`` the simulation's
+    :class:`Prediction` (None: not simulated) and ``candidates`` the simulated candidates'
+    :class:`CandidateSummary` (the chosen one first, then the two runners-up, then the best
+    others).
     """
 
     target: tuple[float, float] | None
@@ -61,6 +130,9 @@ class ShotPlan:
     decision_s: float = 0.0
     bird: str | None = None
     log: tuple[str, ...] = ()
+    sling: tuple[int, int, int, int] | None = None
+    predicted: Prediction | None = None
+    candidates: tuple[CandidateSummary, ...] = ()
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -95,6 +167,8 @@ class ShotPlan:
         decision_s: float = 0.0,
         bird: str | None = None,
         log: tuple[str, ...] = (),
+        predicted: Prediction | None = None,
+        candidates: tuple[CandidateSummary, ...] = (),
     ) -> ShotPlan:
         """The plan of the drag from ``sling``'s reference point (whole px) to ``release``.
 
@@ -118,13 +192,17 @@ class ShotPlan:
             decision_s=decision_s,
             bird=bird,
             log=tuple(log),
+            sling=(int(sling[0]), int(sling[1]), int(sling[2]), int(sling[3])),
+            predicted=predicted,
+            candidates=tuple(candidates),
         )
 
     @property
     def planned(self) -> bool:
-        """Whether the plan aims (direct, rebound, an exploration shot) rather than falls back
+        """Whether the plan aims (direct, rebound, an exploration shot, or any simulated shot —
+        a simulated naive-type shot was chosen on its predicted outcome) rather than falls back
         (the naive shot, the default lob)."""
-        return self.method not in ("naive", "default")
+        return self.predicted is not None or self.method not in ("naive", "default")
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-ready dict of every field (tuples as lists, floats rounded)."""
@@ -145,4 +223,7 @@ class ShotPlan:
             "decision_s": round(self.decision_s, 4),
             "bird": self.bird,
             "log": list(self.log),
+            "sling": None if self.sling is None else list(self.sling),
+            "predicted": None if self.predicted is None else self.predicted.to_json(),
+            "candidates": [c.to_json() for c in self.candidates],
         }

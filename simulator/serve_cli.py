@@ -60,6 +60,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="ground-truth labels: 'dev' as Science Birds' --dev mode writes them "
                         "(pig_basic_small_1, wood_rect_fat_1, TNT…; the default in the "
                         "sciencebirds dialect) or 'plain' (Object, Platform; aibirds default)")
+    p.add_argument("--perturb", type=float, default=0.0, metavar="P",
+                   help="each level's physics off by up to ±P (0-0.5): launch speed, gravity, "
+                        "friction, restitution, density, damage, drawn per level from --seed "
+                        "and never told to the client (default 0)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of --perturb")
     p.add_argument("--max-clients", type=int, default=64, metavar="N",
                    help="connections served at once; more are closed at once (default 64)")
     p.add_argument("--idle-timeout", type=float, default=900.0, metavar="S",
@@ -104,7 +109,11 @@ def _check(args: argparse.Namespace) -> str | None:
         return f"--time-limit: expected minutes > 0, got {args.time_limit}"
     if not 1 <= args.round <= 254:
         return f"--round: expected 1-254, got {args.round}"
+    if not 0.0 <= args.perturb <= 0.5:
+        return f"--perturb: expected 0-0.5, got {args.perturb}"
     if args.replay is not None:
+        if args.perturb:
+            return "--perturb applies to the simulator, not to --replay"
         for name in ("size", "launch_model", "labels"):
             if getattr(args, name) is not None:
                 return f"--{name.replace('_', '-')} applies to the simulator, not to --replay"
@@ -185,9 +194,12 @@ def _simulator_factory(args: argparse.Namespace) -> tuple[Factory, str] | int:
 
     def factory() -> SimulatorBackend:
         return SimulatorBackend(levels, width=width, height=height,
-                                launch_model=args.launch_model, labels=labels)
+                                launch_model=args.launch_model, labels=labels,
+                                perturb=args.perturb, seed=args.seed)
 
     what = f"simulating {len(levels)} level(s) at {width}x{height}, {labels} labels"
+    if args.perturb:
+        what += f", physics perturbed by up to ±{args.perturb:g} (seed {args.seed})"
     if not args.levels:
         what += " (the bundled levels)"
     return factory, what

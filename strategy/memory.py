@@ -12,8 +12,9 @@ starts every attempt from the same scene), so a scene seen before is recognised 
   numeric fan search (:mod:`strategy.candidates.fan`), widest hitting run first, then a
   coarse-to-fine sweep of launch angles (:mod:`strategy.candidates.sweep`, skipping angles
   within 1° of a miss);
-- never repeats a plan that missed on that scene: when every plan it has missed, it explores
-  with the official naive agent's random shot.
+- never repeats a plan that missed on that scene with the same bird (misses are keyed by the
+  bird type: a miss with one bird bans nothing for another): when every plan it has missed,
+  it explores with the official naive agent's random shot.
 
 Plans are compared by :func:`plan_key`: the drag and tap time the shot sends. The order in
 which all this is tried is :class:`strategy.policy.Policy`'s; this module only remembers.
@@ -123,16 +124,24 @@ class ShotMemory:
         return None
 
     def missed(self, sig: Signature, plan: ShotPlan) -> bool:
-        """Whether this plan (by :func:`plan_key`) missed on this scene before."""
+        """Whether this plan (by :func:`plan_key`) missed on this scene before with the same
+        bird (a miss with one bird says nothing of another)."""
         key = plan_key(plan)
         return any(
-            t.outcome == "miss" and plan_key(t.plan) == key for t in self._tried.get(sig, ())
+            t.outcome == "miss" and plan_key(t.plan) == key and t.plan.bird == plan.bird
+            for t in self._tried.get(sig, ())
         )
 
     def near_miss(self, sig: Signature, plan: ShotPlan, tolerance_deg: float = 1.0) -> bool:
-        """Whether a shot within ``tolerance_deg`` of this plan's launch angle missed here."""
+        """Whether a shot within ``tolerance_deg`` of this plan's launch angle missed here with
+        the same bird."""
         return any(
-            t.outcome == "miss" and abs(t.plan.launch_angle_deg - plan.launch_angle_deg)
-            <= tolerance_deg
+            t.outcome == "miss" and t.plan.bird == plan.bird
+            and abs(t.plan.launch_angle_deg - plan.launch_angle_deg) <= tolerance_deg
             for t in self._tried.get(sig, ())
         )
+
+    def misses(self, sig: Signature, *, bird: str | None) -> list[ShotPlan]:
+        """The plans that missed on this scene with ``bird``."""
+        return [t.plan for t in self._tried.get(sig, ())
+                if t.outcome == "miss" and t.plan.bird == bird]

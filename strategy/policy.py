@@ -20,6 +20,14 @@ replay the same scenes) and takes the first of these that has not missed on this
 
 A shot's outcome: WON is a hit, LOST a miss, and when the level goes on the next scene of the
 same attempt tells (fewer pigs: a hit).
+
+**Thinking with the physics.** A full policy given a ``world_source`` (a
+:data:`strategy.physics.sight.WorldSource`: the scene as a simulator level — the server's
+ground truth or vision rebuilt, or the benchmark's oracle) decides every scene it can see that
+way by simulation (:class:`strategy.physics.think.PhysicsChooser`, choice ``simulated``): a
+remembered hit is replayed, shots that missed on this scene *with this bird* are avoided, the
+launch model is refitted to the last flight's trail, and predicted vs observed pigs are logged.
+Where the source has no world (no ground truth, no reconstruction) the rules above decide.
 """
 
 from __future__ import annotations
@@ -30,21 +38,26 @@ import time
 from dataclasses import dataclass
 from typing import Protocol
 
+from game.launch.aibirds2014 import AIBirds2014
+from game.launch.base import LaunchModel
 from game.plan import ShotPlan
 from game.scene import Scene
 from protocol.gamestate import GameState
 from strategy.candidates.arcs import model_arcs
 from strategy.candidates.fan import fan_plans
+from strategy.candidates.naive import OfficialNaive
 from strategy.candidates.sweep import sweep
 from strategy.ladder import STRATEGIES, StrategyError, choose_shot
 from strategy.memory import ShotMemory, Signature, Tried, scene_signature
+from strategy.physics.sight import Sight, WorldSource
+from strategy.physics.think import PhysicsChooser, ThinkConfig, ThinkError
 
 log = logging.getLogger(__name__)
 
 #: The exploration ideas, in the order they are tried.
 IDEAS = ("arc", "fan", "sweep")
 #: How a decision was made (``Decision.choice``; "fallback": the agent's, after an error).
-CHOICES = ("quick", "cached", "deep", "remembered", *IDEAS, "explore", "fallback")
+CHOICES = ("quick", "cached", "deep", "remembered", "simulated", *IDEAS, "explore", "fallback")
 #: A deep think or a fan/sweep search needs this many deep budgets of round time left.
 DEEP_TIME_FACTOR = 4.0
 #: A quick plan over this many budgets (+ 0.5 s) is logged as an overrun.
@@ -146,12 +159,30 @@ class Policy:
     ``deep_budget_s`` the budget of the deep think and of the fan search."""
 
     def __init__(self, thinker: Thinker, *, memory: ShotMemory | None = None,
-                 deep_budget_s: float = 5.0) -> None:
+                 deep_budget_s: float = 5.0, physics: PhysicsChooser | None = None,
+                 world_source: WorldSource | None = None) -> None:
         self.thinker = thinker
         self.memory = memory
         self.deep_budget_s = deep_budget_s
+        self.physics = physics
+        self.world_source = world_source
         self._last: _Shot | None = None
         self._pending: _Shot | None = None  # outcome known at the next look
+        self._notes: list[Note] = []        # predicted vs observed, for the next decision
+
+    def use_model(self, model: LaunchModel) -> None:
+        """Aim and simulate with ``model`` (the agent's choice for the game being played)."""
+        if self.physics is not None:
+            self.physics.use_model(model)
+
+    def use_world_source(self, source: WorldSource | None) -> None:
+        """Where the scene's simulator world comes from (None: decide by the rules)."""
+        self.world_source = source
+
+    def close(self) -> None:
+        """Stop the rollout workers (a game's end)."""
+        if self.physics is not None:
+            self.physics.close()
 
     # --- outcomes ---------------------------------------------------------------------------
     def booked(self, decision: Decision, outcome: GameState) -> None:
@@ -161,8 +192,10 @@ class Policy:
             return
         if outcome == GameState.WON:
             shot.tried.outcome = "hit"
+            self._observed(shot, shot.n_pigs)
         elif outcome == GameState.LOST:
             shot.tried.outcome = "miss"
+            self._observed(shot, None)
         else:
             self._pending = shot
 
@@ -171,6 +204,20 @@ class Policy:
         if pending is not None and pending.tried is not None and (
                 pending.level, pending.attempt) == (level, attempt):
             pending.tried.outcome = "hit" if len(scene.pigs) < pending.n_pigs else "miss"
+            self._observed(pending, pending.n_pigs - len(scene.pigs))
+
+    def _observed(self, shot: _Shot, killed: int | None) -> None:
+        """Log predicted vs observed pigs killed for a simulated shot (None: the level was
+        lost, how many died is not shown)."""
+        pred = shot.decision.plan.predicted
+        if pred is None:
+            return
+        seen = "the level lost" if killed is None else f"{killed} killed"
+        off = killed is None or killed != pred.pigs_killed
+        self._notes.append(Note("prediction", f"level {shot.level}: predicted "
+                                f"{pred.pigs_killed}/{pred.pigs_before} pigs (won in "
+                                f"{pred.win_share:.0%} of {pred.worlds} worlds); observed: {seen}",
+                                warning=off))
 
     # --- choosing ---------------------------------------------------------------------------
     def choose(self, level: int, attempt: int, scene: Scene, budget_s: float, *,
@@ -178,20 +225,53 @@ class Policy:
         """The shot for ``scene`` (level ``level``, 1-based attempt ``attempt``) within
         ``budget_s`` seconds of thinking; ``round_left_s`` the round's time left (None: no
         limit), which decides whether there is time to think deeper."""
+        previous = self._last
         self._resolve(level, attempt, scene)
         tried = None
-        if self.memory is None:
-            decision = Decision(self.thinker.quick(scene, budget_s), "quick")
+        notes, self._notes = self._notes, []
+        sight = None
+        if self.physics is not None and self.memory is not None and self.world_source is not None:
+            sight = self.world_source(scene)
+        if sight is not None and self.physics is not None and self.memory is not None:
+            sig = self.memory.key(scene_signature(level, scene))
+            decision = self._simulated(self.physics, self.memory, sig, level, scene, sight,
+                                       previous, notes)
+            tried = self.memory.used(sig, decision.plan, decision.choice)
+        elif self.memory is None:
+            decision = Decision(self.thinker.quick(scene, budget_s), "quick", tuple(notes))
         else:
             sig = self.memory.key(scene_signature(level, scene))
             deep_ok = (round_left_s is None
                        or round_left_s > DEEP_TIME_FACTOR * self.deep_budget_s)
-            notes: list[Note] = []
             plan, choice = self._recall(self.memory, sig, level, scene, budget_s, deep_ok, notes)
             decision = Decision(plan, choice, tuple(notes))
             tried = self.memory.used(sig, plan, choice)
         self._last = _Shot(decision, level, attempt, len(scene.pigs), tried)
         return decision
+
+    def _simulated(self, physics: PhysicsChooser, mem: ShotMemory, sig: Signature, level: int,
+                   scene: Scene, sight: Sight, previous: _Shot | None, notes: list[Note]
+                   ) -> Decision:
+        """The physics decision: a remembered hit, else the simulated choice avoiding this
+        bird's misses on this scene (after refitting the model to the last trail)."""
+        if previous is not None and previous.level == level and sight.trail_px:
+            line = physics.learn(level, previous.decision.plan, sight.trail_px)
+            if line:
+                notes.append(Note("calibrated", line))
+        remembered = mem.good(sig)
+        if remembered is not None and remembered.bird == scene.bird_on_sling:
+            return Decision(remembered, "remembered", tuple(notes))
+        avoid = mem.misses(sig, bird=scene.bird_on_sling)
+        if avoid:
+            notes.append(Note("avoid", f"level {level}: {len(avoid)} shot(s) missed here with "
+                              f"this bird; simulating the others"))
+        try:
+            plan = physics.choose(scene, sight, level=level, avoid=avoid)
+        except ThinkError as exc:
+            notes.append(Note("no_simulation", f"level {level}: {exc}; deciding by the rules",
+                              warning=True))
+            return Decision(self.thinker.quick(scene, self.deep_budget_s), "quick", tuple(notes))
+        return Decision(plan, "simulated", tuple(notes))
 
     def _recall(self, mem: ShotMemory, sig: Signature, level: int, scene: Scene,
                 budget_s: float, deep_ok: bool, notes: list[Note]) -> tuple[ShotPlan, str]:
@@ -237,14 +317,44 @@ class Policy:
         return mem.deep(sig)
 
 
-def make_policy(strategy: str = "full", *, seed: int = 0, deep_budget_s: float = 5.0,
-                edge: int = 8) -> Policy:
-    """The policy of ``strategy``: "full" (the rule ladder with a scene memory, the deep think
-    and the exploration ideas) or "naive" (the official naive agent, no memory).
+def make_policy(strategy: str = "full", *, seed: int = 0, model: LaunchModel | None = None,
+                think: ThinkConfig | None = None, world_source: WorldSource | None = None,
+                deep_budget_s: float = 5.0, edge: int = 8) -> Policy:
+    """The policy of ``strategy``: "full" (physics where ``world_source`` gives a world, else
+    the rule ladder with a scene memory, the deep think and the exploration ideas) or "naive"
+    (the official naive agent, no memory, no physics).
+
+    ``model`` the launch model to aim and simulate with (default the 2014 one; the agent may
+    change it with :meth:`Policy.use_model`); ``think`` the physics budget
+    (:class:`strategy.physics.think.ThinkConfig`: ``think_seconds``, ``think_workers``, …);
+    ``seed`` seeds every random choice and the perturbed worlds: a given seed decides the same.
 
     >>> make_policy("naive").memory is None, make_policy("full").memory is not None
     (True, True)
     """
+    if strategy == "naive":
+        game = model.name if model is not None else "aibirds2014"
+        return NaivePolicy(OfficialNaive(game, seed=seed, model=model))
     thinker = RuleThinker(strategy, seed=seed, edge=edge)
-    memory = ShotMemory() if strategy == "full" else None
-    return Policy(thinker, memory=memory, deep_budget_s=deep_budget_s)
+    if strategy != "full":
+        return Policy(thinker, memory=None, deep_budget_s=deep_budget_s)
+    physics = PhysicsChooser(model or AIBirds2014(), think, seed=seed)
+    return Policy(thinker, memory=ShotMemory(), deep_budget_s=deep_budget_s, physics=physics,
+                  world_source=world_source)
+
+
+class NaivePolicy(Policy):
+    """The official naive agent as a policy (:class:`strategy.candidates.naive.OfficialNaive`,
+    helper K's): no memory; it is told each shot's outcome (its first-shot rule) and the game's
+    launch model (its rules and planner)."""
+
+    def __init__(self, agent: OfficialNaive) -> None:
+        super().__init__(agent, memory=None)
+        self.naive = agent
+
+    def use_model(self, model: LaunchModel) -> None:
+        self.naive.use_model(model)
+
+    def booked(self, decision: Decision, outcome: GameState) -> None:
+        super().booked(decision, outcome)
+        self.naive.booked(outcome)

@@ -227,6 +227,10 @@ def _blocker(types: np.ndarray, walk: _Walk, end: int, grazed: bool, clearance: 
     return CELL_NAMES.get(blocker, str(blocker))
 
 
+#: Within this many scene scales (+ ``arrive_px``) of the target, side-line contacts are ignored.
+SUPPORT_GRACE_SCALE = 0.25
+
+
 def check_direct_path(
     representation: np.ndarray,
     flight: Flight,
@@ -264,6 +268,10 @@ def check_direct_path(
         if t != target_type
     )
     side_hard = _side_hard(types, walk, clearance, hard_types)
+    # near the target only the centre line counts: a side line grazing the pig's own support
+    # as the bird reaches the pig is a direct hit, not an obstacle (v-scene16-1)
+    near = np.hypot(walk.pts[:, 0] - float(target[0]), walk.pts[:, 1] - float(target[1]))
+    side_hard &= near > arrive_px + SUPPORT_GRACE_SCALE * scale
     # pixels left/right of the image are unknown: the check ends there as free
     off = ~walk.in_x
     stop = walk.arrive

@@ -103,10 +103,13 @@ def test_open_scene_takes_the_direct_low_shot_with_the_birds_tap() -> None:
     assert (plan.method, plan.target_kind, plan.target) == ("direct", "pig", (600.0, 411.0))
     assert plan.interval_deg is None and "low arc" in plan.reason and "free" in plan.reason
     _assert_consistent(plan)
-    # the bird flies through the pig's centre (within 2 px), and taps at 77 % of the way
+    # the bird flies through the pig's centre (within 2 px), and taps by arrival: when the
+    # flight comes within 2.5 scene scales of the pig (not at a share of the distance)
     flight = MODEL.flight_from_release(SLING.box, plan.release)
     assert abs(flight.y_at(600) - 411) < 2.0
-    assert plan.tap_ms == MODEL.tap_time_ms(SLING.box, (600, 411), plan.launch_angle_deg, 77)
+    x, y = flight.position(float(plan.tap_ms))
+    s = SLING.box[2] + SLING.box[3]
+    assert 2.4 * s <= ((float(x) - 600) ** 2 + (float(y) - 411) ** 2) ** 0.5 <= 2.5 * s
     assert plan.bird == "yellow"
 
 

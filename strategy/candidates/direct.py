@@ -4,7 +4,7 @@ An arc is *free* when its parabola reaches the target through passable material 
 (:func:`strategy.reachability.check_direct_path`: ice and thin wood by the bird's allowance;
 stone, hills, the ground and TNT never). Of the free arcs :func:`best_free` prefers the low arc
 unless it spends more than :data:`LOW_ARC_MAX_ENERGY` of the bird's energy on blocks, then the
-least material. Direct shots tap at the middle of the bird's tap range.
+least material. Direct shots tap by arrival (:func:`strategy.physics.candidates.first_tap`).
 
 Frames: screen px (y down); launch angles in radians CCW from +x, y up (``launch_rad``).
 """
@@ -16,10 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from game.launch.aibirds2014 import release_angle, release_point
+from game.launch.aibirds2014 import release_point
 from game.plan import ShotPlan
 from strategy.aim import Aim
-from strategy.candidates.naive import tap_percent
+from strategy.physics.candidates import first_tap
 from strategy.reachability import PathCheck, check_direct_path, penetration_for
 from strategy.targets import Target
 
@@ -45,12 +45,10 @@ class DirectArc:
         """The shot along this arc (the release point nearest its angle, the bird's tap);
         ``note`` says why this arc was chosen."""
         release = release_point(aim.sling, math.degrees(self.launch_rad), nearest=True)
-        pct = tap_percent(aim.bird)
-        tap_ms, tap_note = 0, ""
-        if pct > 0:
-            tap_ms = aim.model.tap_time_ms(aim.sling, self.target.point,
-                                           release_angle(aim.sling, release), pct)
-            tap_note = f", tap at {pct} %"
+        # by arrival: the tap fires when the flight nears the target, not at a share of the
+        # horizontal distance (on a steep lob that is far above the pig)
+        tap_ms = first_tap(aim.model, aim.sling, aim.bird, release, self.target.point)
+        tap_note = f", tap at {tap_ms} ms (by arrival)" if tap_ms else ""
         reason = (f"direct {'high' if self.high else 'low'} arc at {self.target.label()}: path "
                   f"{self.check.describe()} ({note}){tap_note}")
         return aim.plan(self.target, "direct", release, reason, tap_ms=tap_ms)

@@ -128,6 +128,22 @@ def rebound_plan(
     return aim.plan(target, "rebound", release, reason, interval=(min(launch), max(launch)))
 
 
+#: The physics policy's deadline for a rebound search: generous, a safety net only — the search
+#: is bounded by work (the planner's ``max_expansions`` and ``max_refine_angles``).
+SAFETY_DEADLINE_S = 30.0
+
+
+def rebound_intervals(aim: Aim, representation: np.ndarray, targets: list[Target], *,
+                      edge: int = 8, planner: ReboundPlanner = plan_rebounds
+                      ) -> list[tuple[Interval, Target]]:
+    """Every interval (actual degrees, CCW, y up) the planner finds at each of ``targets``,
+    bounded by the planner's work limits (the deadline only a safety net); the searches are
+    lines of ``aim.log``."""
+    found = _search(aim, representation, targets, SAFETY_DEADLINE_S * max(1, len(targets)),
+                    edge, planner)
+    return [(f.interval, f.target) for f in found]
+
+
 def _search(aim: Aim, rep: np.ndarray, targets: list[Target], budget_s: float, edge: int,
             planner: ReboundPlanner) -> list[_Found]:
     """The planner's intervals for each target, each search within its share of the budget."""

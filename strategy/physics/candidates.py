@@ -1,0 +1,246 @@
+"""Which shots to fly: the rebound planner's intervals first, then aimed and swept shots.
+
+From a scene's settled world (:class:`Targets`, screen px, y down) and the launch model:
+
+1. ``rebound`` — each interval of the rebound planner (launch degrees): its centre and points
+   a sixth of its width in from each edge;
+2. ``pig`` / ``tnt`` — the model's low and high arcs at every pig's centre and at the point a
+   radius left of it, and at every TNT box;
+3. ``support`` — the block under each pig (its centre and its left side), ``tower`` — each
+   structure's base, middle and top on its near (left) side, ``round`` — round blocks that can
+   roll (their left side);
+4. ``naive`` — the official naive agent's shot at each pig (low arc, the bird's middle tap);
+5. ``sweep`` — launch angles on a coarse lattice.
+
+For a bird with an ability each aimed shot also comes with taps chosen by **arrival** — the
+moment the model's flight comes within a bird-specific distance of the target (yellow and blue
+before it, black at it, white when above it) — and with no tap. Duplicates (same release and
+tap) are dropped, the first kept; the order above is the priority when the budget is short.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from game.camera import Camera
+from game.launch.base import LaunchError, LaunchModel
+from simulator.world import World
+from strategy.physics.rollout import Candidate
+
+#: Tap distances per bird (in units of the scene scale s = w + h of the sling box): the tap
+#: fires when the model's flight first comes this close to the target. White: above it.
+TAP_DISTANCE_S: dict[str, tuple[float, ...]] = {
+    "BirdYellow": (2.5, 1.5),
+    "BirdBlue": (2.0, 1.0),
+    "BirdBlack": (0.25,),
+}
+#: The white bird drops its egg when it is above the target, or this share of the time earlier.
+WHITE_TAP_SHARES = (1.0, 0.92)
+#: The official naive agent's middle tap percentages (its ranges' centres).
+NAIVE_TAP_PERCENT = {"BirdYellow": 77, "BirdBlue": 74, "BirdBlack": 79, "BirdWhite": 79}
+#: The flight is sampled every this many ms when timing a tap by arrival, up to the limit.
+TAP_SAMPLE_MS = 5.0
+TAP_HORIZON_MS = 12_000.0
+
+
+@dataclass(frozen=True)
+class Targets:
+    """What to aim at, in screen px (y down): pigs (x, y, r), TNT (x, y), blocks (centre,
+    outline, material, round) and the supports under pigs (block centres)."""
+
+    pigs: tuple[tuple[float, float, float], ...]
+    tnt: tuple[tuple[float, float], ...]
+    supports: tuple[tuple[float, float, float], ...]   # (x, y, half width)
+    towers: tuple[tuple[float, float, float, float], ...]  # (x0, y0, x1, y1)
+    rounds: tuple[tuple[float, float, float], ...]     # (x, y, r)
+
+
+def targets_of(world: World, camera: Camera) -> Targets:
+    """The targets of a settled world seen through ``camera``."""
+    pigs, tnt, boxes, rounds = [], [], [], []
+    for o in world.objects():
+        c = camera.to_screen([list(o.center)])[0]
+        if o.kind == "pig":
+            pigs.append((float(c[0]), float(c[1]), camera.length_to_screen(o.radius or 0.2)))
+        elif o.kind == "tnt":
+            tnt.append((float(c[0]), float(c[1])))
+        elif o.kind == "block":
+            v = camera.to_screen([list(p) for p in o.vertices])
+            boxes.append((float(v[:, 0].min()), float(v[:, 1].min()), float(v[:, 0].max()),
+                          float(v[:, 1].max())))
+            if o.shape == "circle":
+                rounds.append((float(c[0]), float(c[1]), camera.length_to_screen(o.radius)))
+    supports = []
+    for x, y, r in pigs:
+        below = [b for b in boxes if b[0] - 1 <= x <= b[2] + 1 and y + r - 4 <= b[1] <= y + r + 6]
+        for b in below[:1]:
+            supports.append((0.5 * (b[0] + b[2]), 0.5 * (b[1] + b[3]), 0.5 * (b[2] - b[0])))
+    return Targets(tuple(pigs), tuple(tnt), tuple(supports), tuple(_clusters(boxes)),
+                   tuple(rounds))
+
+
+def _clusters(boxes: list[tuple[float, float, float, float]], gap: float = 3.0
+              ) -> list[tuple[float, float, float, float]]:
+    """Bounding boxes of groups of touching blocks (within ``gap`` px), leftmost first."""
+    parent = list(range(len(boxes)))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for i, a in enumerate(boxes):
+        for j in range(i):
+            b = boxes[j]
+            if a[0] - gap <= b[2] and b[0] - gap <= a[2] and a[1] - gap <= b[3] and \
+                    b[1] - gap <= a[3]:
+                parent[root(i)] = root(j)
+    groups: dict[int, list[int]] = {}
+    for i in range(len(boxes)):
+        groups.setdefault(root(i), []).append(i)
+    out = [(min(boxes[i][0] for i in g), min(boxes[i][1] for i in g),
+            max(boxes[i][2] for i in g), max(boxes[i][3] for i in g)) for g in groups.values()]
+    return sorted(out)
+
+
+def arrival_tap_ms(model: LaunchModel, sling: Sequence[int], release: tuple[int, int],
+                   target: tuple[float, float], distance_px: float) -> int | None:
+    """Ms after the release at which the model's flight first comes within ``distance_px`` of
+    ``target`` (screen px), or None when it never does."""
+    flight = model.fly(sling, release)
+    t = np.arange(0.0, TAP_HORIZON_MS, TAP_SAMPLE_MS)
+    x, y = flight.position(t)
+    near = np.hypot(x - target[0], y - target[1]) <= distance_px
+    if not near.any():
+        return None
+    return max(1, int(t[int(np.argmax(near))]))
+
+
+def _taps(model: LaunchModel, sling: Sequence[int], bird: str, release: tuple[int, int],
+          target: tuple[float, float]) -> list[int]:
+    """Tap times (ms) by arrival for ``bird`` at ``target``; [] for a bird without one."""
+    s = float(sling[2] + sling[3])
+    if bird == "BirdWhite":
+        try:
+            above = model.fly(sling, release).time_at_x(target[0])
+        except (LaunchError, ZeroDivisionError):
+            return []
+        return [int(above * f) for f in WHITE_TAP_SHARES if above * f > 1]
+    taps = []
+    for d in TAP_DISTANCE_S.get(bird, ()):
+        tap = arrival_tap_ms(model, sling, release, target, d * s)
+        if tap is not None:
+            taps.append(tap)
+    return taps
+
+
+def first_tap(model: LaunchModel, sling: Sequence[int], bird: str | None,
+              release: tuple[int, int], target: tuple[float, float]) -> int:
+    """The bird's first tap by arrival at ``target`` (ms; 0: none or no ability), for a bird
+    named as a scene names it ("yellow") or as a level does ("BirdYellow")."""
+    if not bird:
+        return 0
+    name = bird if bird.startswith("Bird") else f"Bird{bird.capitalize()}"
+    taps = _taps(model, sling, name, release, target)
+    return taps[0] if taps else 0
+
+
+class _Bag:
+    """Candidates in order, without duplicates (same release and tap)."""
+
+    def __init__(self) -> None:
+        self.items: list[Candidate] = []
+        self._seen: set[tuple[int, int, int]] = set()
+
+    def add(self, cand: Candidate) -> None:
+        if cand.key not in self._seen:
+            self._seen.add(cand.key)
+            self.items.append(cand)
+
+
+def _aimed(bag: _Bag, model: LaunchModel, sling: Sequence[int], bird: str, kind: str,
+           point: tuple[float, float], why: str) -> None:
+    """The model's low and high arcs at ``point``, each with no tap and the bird's taps."""
+    try:
+        aims = model.aim(sling, point)
+    except LaunchError:
+        return
+    for a in aims:
+        rel = (int(a.release[0]), int(a.release[1]))
+        note = f"{why}, {a.label} arc {a.launch_angle_deg:.2f}°"
+        bag.add(Candidate(rel, 0, kind, point, note))
+        for tap in _taps(model, sling, bird, rel, point):
+            bag.add(Candidate(rel, tap, kind, point, f"{note}, tap {tap} ms by arrival"))
+
+
+def candidates(model: LaunchModel, sling: Sequence[int], bird: str, targets: Targets, *,
+               rebound: Sequence[tuple[float, float, tuple[float, float]]] = (),
+               sweep_step_deg: float = 2.5, sweep_range: tuple[float, float] = (-15.0, 80.0)
+               ) -> list[Candidate]:
+    """Every candidate for ``bird`` ("BirdRed", …) in priority order (module docstring).
+
+    ``rebound``: the planner's intervals as (lo, hi) launch degrees and the target (px)."""
+    bag = _Bag()
+    for lo, hi, target in rebound:
+        w = hi - lo
+        for a, where in ((0.5 * (lo + hi), "centre"), (lo + w / 6, "near its low edge"),
+                         (hi - w / 6, "near its high edge")):
+            rel = model.release_point(sling, a)
+            bag.add(Candidate((int(rel[0]), int(rel[1])), 0, "rebound", target,
+                              f"rebound interval [{lo:.2f}°, {hi:.2f}°] (launch), {where}",
+                              (lo, hi)))
+    for x, y, _r in targets.pigs:
+        _aimed(bag, model, sling, bird, "pig", (x, y), f"pig at ({x:.0f}, {y:.0f})")
+    for x, y in targets.tnt:
+        _aimed(bag, model, sling, bird, "tnt", (x, y), f"TNT at ({x:.0f}, {y:.0f})")
+    for x, y, r in targets.pigs:
+        _aimed(bag, model, sling, bird, "pig", (x - r, y), f"left of the pig at ({x:.0f}, "
+               f"{y:.0f})")
+    for x, y, hw in targets.supports:
+        _aimed(bag, model, sling, bird, "support", (x, y), f"support at ({x:.0f}, {y:.0f})")
+        _aimed(bag, model, sling, bird, "support", (x - hw, y), f"left side of the support "
+               f"at ({x:.0f}, {y:.0f})")
+    for x0, y0, x1, y1 in targets.towers:
+        for y, where in ((y1 - 4, "base"), (0.5 * (y0 + y1), "middle"), (y0 + 3, "top")):
+            _aimed(bag, model, sling, bird, "tower", (x0 + 2, y),
+                   f"{where} of the structure ({x0:.0f}, {y0:.0f})–({x1:.0f}, {y1:.0f})")
+    for x, y, r in targets.rounds:
+        _aimed(bag, model, sling, bird, "round", (x - r, y), f"round block at ({x:.0f}, "
+               f"{y:.0f})")
+    pct = NAIVE_TAP_PERCENT.get(bird, 0)
+    for x, y, _r in targets.pigs:
+        for low in model.aim(sling, (x, y))[:1]:
+            rel = (int(low.release[0]), int(low.release[1]))
+            tap = model.tap_ms(sling, rel, (x, y), pct) if pct else 0
+            bag.add(Candidate(rel, tap, "naive", (x, y), f"the naive shot at the pig at "
+                              f"({x:.0f}, {y:.0f})"))
+    lo, hi = sweep_range
+    for angle in np.arange(lo, hi + 1e-9, sweep_step_deg):
+        rel = model.release_point(sling, float(angle))
+        bag.add(Candidate((int(rel[0]), int(rel[1])), 0, "sweep", None,
+                          f"sweep at launch {float(angle):.1f}°"))
+    return bag.items
+
+
+def nudged(model: LaunchModel, sling: Sequence[int], cand: Candidate,
+           offsets_deg: Sequence[float]) -> list[Candidate]:
+    """``cand`` turned by each of ``offsets_deg`` (launch degrees), same tap: the local
+    refinement around a good shot."""
+    base = model.release_angle(sling, cand.release)
+    out = []
+    for d in offsets_deg:
+        rel = model.release_point(sling, base + d)
+        out.append(Candidate((int(rel[0]), int(rel[1])), cand.tap_ms, "refine", cand.target,
+                             f"{cand.why}; refined by {d:+.2f}°", cand.interval_deg))
+    return out
+
+
+def launch_angle(model: LaunchModel, sling: Sequence[int], cand: Candidate) -> float:
+    """The launch angle (degrees) of a candidate's release point."""
+    return float(model.release_angle(sling, cand.release))
+
+

@@ -1,0 +1,70 @@
+"""The agent's world source: the server's ground truth rebuilt where it answers, vision's scene
+rebuilt where it does not, and a shot simulated there wins in the game."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from agent.observe import SeenWorld, trail_of
+from game.launch.aibirds2014 import AIBirds2014
+from protocol.errors import ProtocolError
+from protocol.local import LocalClient
+from simulator.backend import SimulatorBackend
+from simulator.levels import bundled_level_paths, load_level
+from strategy.physics.think import PhysicsChooser, ThinkConfig
+from vision.pipeline import analyse
+
+
+def _client(name: str) -> tuple[SimulatorBackend, LocalClient]:
+    path = next(p for p in bundled_level_paths() if str(p).endswith(name))
+    backend = SimulatorBackend([load_level(path)])
+    client = LocalClient(backend)
+    client.connect()
+    client.configure(1)
+    client.load_level(1)
+    return backend, client
+
+
+class _NoTruth:
+    """A client whose server does not answer ground-truth requests."""
+
+    def __init__(self) -> None:
+        self.asked = 0
+
+    def get_ground_truth_without_screenshot(self) -> Any:
+        self.asked += 1
+        raise ProtocolError("ground-truth reply: expected JSON, got empty text")
+
+
+def test_the_ground_truth_is_rebuilt_and_a_shot_simulated_there_wins():
+    backend, client = _client("btc_04_ceiling_pit.xml")
+    scene = analyse(client.do_screenshot())
+    sight = SeenWorld(client)(scene)
+    assert sight is not None and sight.source == "truth"
+    assert len(sight.level.pigs) == 1 and sight.sling == backend.sling_box()
+    plan = PhysicsChooser(AIBirds2014(), ThinkConfig(think_seconds=2.0, lookahead=False)
+                          ).choose(scene, sight)
+    assert backend.play_release(plan.release, plan.tap_ms)["state"] == "WON"
+    after = SeenWorld(client)(analyse(client.do_screenshot()))
+    assert after is None or after.trail_px   # the flight's trail comes with the truth
+
+
+def test_without_ground_truth_vision_is_rebuilt_and_truth_no_longer_asked():
+    _backend, client = _client("std_02_wood_hut.xml")
+    scene = analyse(client.do_screenshot())
+    lines: list[str] = []
+    fake = _NoTruth()
+    seen = SeenWorld(fake, events=lambda event, message, *a, **k: lines.append(event))  # type: ignore[arg-type]
+    for _ in range(3):
+        sight = seen(scene)
+        assert sight is not None and sight.source == "vision" and sight.level.pigs
+    assert fake.asked == 2 and seen.truth is False and lines == ["no_truth", "no_truth"]
+    assert SeenWorld(fake, truth=False, vision=False)(scene) is None
+
+
+def test_the_trail_is_read_from_the_ground_truth():
+    gt = [{"type": "FeatureCollection", "features": [
+        {"properties": {"label": "Ground", "yindex": 394}},
+        {"properties": {"label": "Trajectory"},
+         "geometry": {"type": "MultiPoint", "coordinates": [[200, 300], [210, 295]]}}]}]
+    assert trail_of(gt) == ((200.0, 300.0), (210.0, 295.0)) and trail_of([{}]) == ()
