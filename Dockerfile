@@ -18,17 +18,21 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
     CORNERSHOT_TEAM=28888
 
 WORKDIR /app
-COPY pyproject.toml README.md ./
-COPY agent ./agent
+# the whole source tree (what the package is built from); the bundled levels ship inside the
+# package as data (simulator/data/levels), so a plain, non-editable install is complete
+COPY pyproject.toml README.md LICENSE MANIFEST.in ./
+COPY game ./game
 COPY protocol ./protocol
 COPY vision ./vision
 COPY planner ./planner
 COPY simulator ./simulator
+COPY strategy ./strategy
+COPY agent ./agent
+COPY cornershot ./cornershot
 COPY benchmarks ./benchmarks
-COPY fixtures ./fixtures
-# editable, so that `cornershot demo` finds the bundled levels in /app/fixtures
-RUN pip install -e . && useradd --create-home --uid 1000 agent && mkdir /records \
-    && chown agent /records
+RUN pip install . && rm -rf /app/build && useradd --create-home --uid 1000 agent \
+    && mkdir /records && chown agent /records
+WORKDIR /home/agent
 USER agent
 
 # the records (shot log, screenshots, overlays) survive a restart when /records is a volume
