@@ -75,6 +75,11 @@ def _add_play(subparsers: argparse._SubParsersAction) -> None:
                       "of simulated rollouts (default 10)")
     play.add_argument("--think-workers", type=int, default=1, metavar="N",
                       help="rollout processes of the physics policy (default 1: in-process)")
+    play.add_argument("--ground-truth", choices=("auto", "on", "off"), default="auto",
+                      help="rebuild each scene from the server's ground truth (Science Birds "
+                      "and cornershot serve answer it); auto: ask once (default); off: vision")
+    play.add_argument("--no-physics", action="store_true",
+                      help="the full strategy decides by its rules, simulating nothing")
     play.add_argument("--dialect", choices=("aibirds", "sciencebirds"), default="aibirds")
     play.add_argument("--timeout", type=float, default=60.0, metavar="S",
                       help="seconds to wait for one reply (safe shots take ~15 s on real servers)")
@@ -110,6 +115,11 @@ def _add_demo(subparsers: argparse._SubParsersAction) -> None:
     demo.add_argument("--max-attempts", type=int, default=3, metavar="N")
     demo.add_argument("--plan-budget", type=float, default=1.0, metavar="S")
     demo.add_argument("--deep-budget", type=float, default=5.0, metavar="S")
+    demo.add_argument("--think-seconds", type=float, default=3.0, metavar="S",
+                      help="the physics policy's think budget per shot (default 3: a quick "
+                      "demo; play's default is 10)")
+    demo.add_argument("--no-physics", action="store_true",
+                      help="the full strategy decides by its rules, simulating nothing")
     demo.add_argument("--launch-model", choices=("default", *MODEL_CHOICES), default="default",
                       help="the launch model the simulator flies birds with, told to the agent "
                       "too (default: the simulator's)")
@@ -156,6 +166,8 @@ def _config(args: argparse.Namespace) -> PlayConfig:
             launch_model=None if model in ("auto", "default") else model,
             think_seconds=getattr(args, "think_seconds", 10.0),
             think_workers=getattr(args, "think_workers", 1),
+            ground_truth=getattr(args, "ground_truth", "auto"),
+            physics=not getattr(args, "no_physics", False),
         )
     except ValueError as exc:
         _bad(str(exc))

@@ -10,6 +10,11 @@ from agent.connection import Backoff
 from agent.records import ShotRecord
 from game.launch import MODEL_NAMES
 
+#: ``PlayConfig.ground_truth``'s values.
+GROUND_TRUTH_MODES = ("auto", "on", "off")
+#: The longest wait of the ground-truth probe (seconds).
+PROBE_S = 3.0
+
 
 @dataclass(frozen=True)
 class PlayConfig:
@@ -32,7 +37,11 @@ class PlayConfig:
     ``launch_model`` the launch model's name (:data:`game.launch.MODEL_NAMES`), None = pick it
     for the game being played (:mod:`agent.launch_model`); ``think_seconds`` /
     ``think_workers`` the physics policy's think budget per shot and its rollout processes
-    (:class:`strategy.physics.think.ThinkConfig`: the budget is turned into counted rollouts).
+    (:class:`strategy.physics.think.ThinkConfig`: the budget is turned into counted rollouts);
+    ``ground_truth`` whether the full policy rebuilds each scene from the server's ground truth
+    (MIDs 61–64): "on", "off" (vision only) or "auto" (the Science Birds dialect: on; else one
+    short probe after the first configure decides, :data:`PROBE_S` seconds at most);
+    ``physics`` False keeps the full policy on its rules (no simulated world at all).
     """
 
     team_id: int = 28_888
@@ -60,6 +69,8 @@ class PlayConfig:
     launch_model: str | None = None
     think_seconds: float = 10.0
     think_workers: int = 1
+    ground_truth: str = "auto"
+    physics: bool = True
 
     def __post_init__(self) -> None:
         if self.max_attempts < 1:
@@ -76,6 +87,9 @@ class PlayConfig:
         if not self.think_seconds > 0 or self.think_workers < 1:
             raise ValueError(f"think_seconds must be > 0 and think_workers >= 1, got "
                              f"{self.think_seconds}, {self.think_workers}")
+        if self.ground_truth not in GROUND_TRUTH_MODES:
+            raise ValueError(f"ground_truth must be one of {', '.join(GROUND_TRUTH_MODES)}, got "
+                             f"{self.ground_truth!r}")
         if self.max_shots_per_attempt < 1:
             raise ValueError(
                 f"max_shots_per_attempt must be >= 1, got {self.max_shots_per_attempt}"

@@ -38,7 +38,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from agent.config import PlayConfig, RoundResult
+from agent.config import PROBE_S, PlayConfig, RoundResult
 from agent.connection import (
     CONNECTION_ERRORS,
     Connection,
@@ -52,7 +52,7 @@ from agent.files import RecordsError
 from agent.guard import Guard
 from agent.launch_model import FlightCheck, ModelKeeper, trail_of
 from agent.levels import LevelChooser, LevelStats, RoundClock, select_levels
-from agent.observe import AttemptOver, Observation, Observer, See
+from agent.observe import AttemptOver, Observation, Observer, See, SeenWorld
 from agent.overlay_draw import draw_overlay
 from agent.records import EventLog, ShotLog, ShotRecord
 from agent.resume import remember_tried
@@ -263,8 +263,31 @@ class Agent:
                                 None if server is None else 60.0 * server)
         self.models.start()
         self.policy.use_model(self.models.model)
+        if self.config.physics and self.policy.physics is not None:
+            self.policy.use_world_source(SeenWorld(
+                self.client, truth=self._ground_truth(), events=self.events,
+                image_of=lambda: self.observer.last_image))
         log.info("configured: round %d, time limit %s min, %d levels; playing %s",
                  info.round_id, info.time_limit_min, n_levels, list(levels))
+
+    def _ground_truth(self) -> bool:
+        """Whether the full policy asks the server for ground truth (``PlayConfig.ground_truth``):
+        "auto" asks the Science Birds dialect always, any other server once, briefly, and
+        connects again when the probe left the stream out of step (the 2014 server)."""
+        mode = self.config.ground_truth
+        if mode != "auto":
+            return mode == "on"
+        if self.client.dialect.is_science_birds:
+            return True
+        answered = self.client.probe_ground_truth(PROBE_S)
+        if answered:
+            self.events("ground_truth", "the server answers ground truth: each scene is "
+                        "rebuilt from it", logging.INFO)
+        else:
+            self.events("ground_truth", f"no ground truth within {PROBE_S:g} s: scenes are "
+                        "rebuilt from vision; connecting again", logging.INFO)
+            self.connection.reconnect()
+        return answered
 
     def _naive_restarts(self) -> int:
         """How many losses in a row the naive order restarts: the official agent's of the
@@ -502,6 +525,8 @@ class Agent:
                plan_budget: float) -> GameState:
         if self.models.on_screenshot(seen.scene.width, seen.scene.height):
             self._model_changed()
+        if self.models.on_trail(seen.scene.trail)[0]:  # the last shot's flight (2014 server)
+            self._model_changed()
         t = self.clock()
         decision = self._decide(level, attempt, seen, plan_budget)
         decision_s = self.clock() - t
@@ -563,8 +588,12 @@ class Agent:
 
     def _watch_flight(self, level: int, scene: Scene, plan: ShotPlan) -> None:
         """Where the server shows the flight (Science Birds' ground truth): check the launch
-        model against it and calibrate (:class:`agent.launch_model.ModelKeeper`)."""
-        if scene.sling is None or not self.client.dialect.is_science_birds:
+        model against it and calibrate (:class:`agent.launch_model.ModelKeeper`); elsewhere
+        the next screenshot's trail is the flight."""
+        if scene.sling is None:
+            return
+        if not self.client.dialect.is_science_birds:
+            self.models.expect_trail(scene.sling.box, plan.release)
             return
         truth = self.guard.run("ground_truth", self.client.get_ground_truth_without_screenshot,
                                lambda error: None, instead="no flight seen", level=level)

@@ -82,6 +82,8 @@ class Observer:
         self.sleep = sleep
         self.last_sling: Sling | None = None
         self._pending: np.ndarray | None = None  # a settled screenshot to reuse
+        #: The screenshot vision looked at last (the world source rebuilds blocks from it).
+        self.last_image: np.ndarray | None = None
 
     def forget(self) -> None:
         """Drop the kept screenshot (after a load, a reload or a reconnect)."""
@@ -91,6 +93,7 @@ class Observer:
         """One screenshot (the settled one if kept) and what vision makes of it."""
         image = self._pending if self._pending is not None else self.client.do_screenshot()
         self._pending = None
+        self.last_image = image
         h, w = image.shape[:2] if isinstance(image, np.ndarray) and image.ndim >= 2 else (0, 0)
         t = self.clock()
         scene = self.guard.run(
@@ -198,11 +201,15 @@ class SeenWorld:
     scene from vision where there is no ground truth; ``events`` the event log."""
 
     def __init__(self, client: GameClient, *, truth: bool = True, vision: bool = True,
-                 events: EventLog | None = None) -> None:
+                 events: EventLog | None = None,
+                 image_of: Callable[[], np.ndarray | None] | None = None) -> None:
         self.client = client
         self.truth = truth
         self.vision = vision
         self.events = events
+        #: The screenshot the scene was seen in (its block outlines split touching blocks:
+        #: :func:`simulator.reconstruct.level_from_scene` is far better with it).
+        self.image_of = image_of or (lambda: None)
         self._failures = 0
 
     def _note(self, event: str, message: str) -> None:
@@ -217,7 +224,11 @@ class SeenWorld:
         if not self.vision or scene.sling is None:
             return None
         try:
-            return Sight(level_from_scene(scene), scene.width, scene.height, source="vision")
+            image = self.image_of()
+            if image is not None and image.shape[:2] != (scene.height, scene.width):
+                image = None  # not the screenshot of this scene
+            return Sight(level_from_scene(scene, image), scene.width, scene.height,
+                         source="vision")
         except (ReconstructError, SightError, ValueError) as exc:
             self._note("no_world", f"the scene could not be rebuilt from vision ({exc})")
             return None

@@ -58,6 +58,7 @@ class Prediction:
     rollouts: int
     path: Path = ()
     contacts: Path = ()
+    world: str = ""
 
     def __post_init__(self) -> None:
         if not 0 <= self.pigs_killed <= self.pigs_before:
@@ -71,7 +72,8 @@ class Prediction:
         return {"pigs_before": self.pigs_before, "pigs_killed": self.pigs_killed,
                 "score": self.score, "robust_value": self.robust_value, "worlds": self.worlds,
                 "win_share": self.win_share, "rollouts": self.rollouts,
-                "path": _path_json(self.path), "contacts": _path_json(self.contacts)}
+                "path": _path_json(self.path), "contacts": _path_json(self.contacts),
+                "world": self.world}
 
 
 @dataclass(frozen=True)

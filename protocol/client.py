@@ -44,7 +44,8 @@ import math
 import socket
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from typing import Any, NoReturn
 
 import numpy as np
@@ -260,6 +261,28 @@ class GameClient:
                else MID.GET_GROUND_TRUTH_WITHOUT_SCREENSHOT)
         return self._parse_ground_truth(self._call(Command(mid)))
 
+    def probe_ground_truth(self, timeout_s: float = 3.0) -> bool:
+        """Whether the server answers ground truth (MID 62) at all, asked once and waited for
+        at most ``timeout_s`` seconds (the Science Birds servers and ours answer; the 2014
+        Chrome server does not). A server that does not answer leaves the stream out of step:
+        the client is then closed, and the caller connects (and configures) again.
+        :class:`ServerTerminated` is raised, as by any call."""
+        check_seconds("timeout_s", timeout_s)
+        try:
+            with self._waiting_at_most(timeout_s):
+                self.get_ground_truth_without_screenshot()
+        except ServerTerminated:
+            raise
+        except ProtocolError:
+            return False
+        return True
+
+    @contextmanager
+    def _waiting_at_most(self, timeout_s: float) -> Iterator[None]:
+        """While inside, no call waits longer than ``timeout_s`` (an in-process client never
+        waits: nothing to do)."""
+        yield
+
     def get_noisy_ground_truth_with_screenshot(self) -> tuple[np.ndarray, Any]:
         return self.get_ground_truth_with_screenshot(noisy=True)
 
@@ -434,6 +457,7 @@ class AgentClient(GameClient):
         self.stray_bytes = 0
         #: True from a re-connection until its first reply (other than configure's) came.
         self.reconnected = False
+        self._cap_s: float | None = None  # probe_ground_truth's shorter wait
         self._connections = 0
         self._sock: socket.socket | None = None
 
@@ -484,8 +508,18 @@ class AgentClient(GameClient):
     # ----------------------------------------------------------------------- the wire
     def _wait_for(self, mid: MID) -> float:
         if mid is MID.CONFIGURE:
-            return self.configure_timeout
-        return self.reconnect_timeout if self.reconnected else self.timeout
+            wait = self.configure_timeout
+        else:
+            wait = self.reconnect_timeout if self.reconnected else self.timeout
+        return wait if self._cap_s is None else min(wait, self._cap_s)
+
+    @contextmanager
+    def _waiting_at_most(self, timeout_s: float) -> Iterator[None]:
+        saved, self._cap_s = self._cap_s, timeout_s
+        try:
+            yield
+        finally:
+            self._cap_s = saved
 
     def _drop_stray(self, sock: socket.socket, what: str) -> None:
         """Bytes waiting before a request are not the reply to it: drop them (logged)."""

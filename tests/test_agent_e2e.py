@@ -56,8 +56,9 @@ def _server(paths, backend_cls=None, **kw) -> GameServer:
 
 
 def _config(**kw) -> PlayConfig:
+    # the resilience tests play by the rules (fast); the strategy test thinks with the physics
     base = dict(max_attempts=1, plan_budget_s=1.0, backoff=FAST_BACKOFF, settle_poll_s=0.05,
-                strict=True, launch_model=SIM_MODEL.name)
+                strict=True, launch_model=SIM_MODEL.name, physics=False)
     base.update(kw)
     return PlayConfig(**base)
 
@@ -90,7 +91,8 @@ def test_full_strategy_clears_behind_the_corner_levels_naive_cannot(tmp_path):
         with _server(btc) as server:
             client = AgentClient(*server.address, timeout=120.0)
             results[strategy] = play_round(
-                client, strategy=strategy, config=_config(max_attempts=1),
+                client, strategy=strategy,
+                config=_config(max_attempts=1, physics=True, think_seconds=2.0),
                 out=tmp_path / strategy, save_images=False,
             )
     full, naive = results["full"], results["naive"]

@@ -447,7 +447,7 @@ def _plan(rank: list[_Scored], scored: list[_Scored], sight: Sight, bird: str, k
     pred = Prediction(pigs_before=o.pigs_before, pigs_killed=o.pigs_killed, score=o.score,
                       robust_value=round(best.robust(q), 1), worlds=len(best.values),
                       win_share=round(wins / len(best.values), 3), rollouts=work,
-                      path=o.path, contacts=o.contacts)
+                      path=o.path, contacts=o.contacts, world=sight.source)
     shown = [best] + [s for s in rank if s is not best][:2]
     shown += [s for s in sorted(scored, key=lambda s: s.nominal.value, reverse=True)
               if s not in shown][:max(0, 8 - len(shown))]
