@@ -14,8 +14,13 @@ agent's :class:`ModelKeeper` holds the model the policy aims with:
    and observed flights are compared: RMS vertical error in px before and after.
 
 Flights are seen where the server tells: the ground truth's ``Trajectory`` points (Science
-Birds, MIDs 61–64). The 2014 server has no ground truth and vision does not trace the trail
-dots yet, so there the model stays what the dialect and screenshot size say.
+Birds, MIDs 61–64). The 2014 server has no ground truth: there the flight is the trail of dots
+vision traces in the first screenshot after the shot (``Scene.trail``, :mod:`vision.trail`) —
+the agent says which shot to expect (:meth:`ModelKeeper.expect_trail`) and hands the next
+scene's trail over (:meth:`ModelKeeper.on_trail`); the pick and the calibration are the same.
+
+Only the free flight is fitted (:func:`free_flight`): the trail up to its first impact, tap or
+slide along a block, i.e. the longest start of it that one parabola explains.
 
 Screen pixels, y down; a trail is a sequence of (x, y) points in flight order.
 """
@@ -28,6 +33,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, fields, is_dataclass
 from typing import Any
 
+import numpy as np
+
 from agent.records import EventLog
 from game.launch import LaunchError, LaunchModel, best_fit, get_model, pick_model
 
@@ -36,17 +43,31 @@ from game.launch import LaunchError, LaunchModel, best_fit, get_model, pick_mode
 MAX_TURN_DEG = 15.0
 #: Fewest free-flight points worth fitting a model to.
 MIN_TRAIL_POINTS = 5
+#: A free flight is a parabola on the screen: no point of it lies farther than this (px) from
+#: the parabola fitted to it (vision's dots are within 0.5 px, the ground truth's exact; a
+#: bird sliding along a block or sped up by a tap leaves it by more within a few dots).
+MAX_FIT_PX = 2.0
 
 
 def free_flight(trail: Sequence[Sequence[float]]) -> list[tuple[float, float]]:
-    """The trail up to its first impact: points in order until the heading of the path turns
-    by more than :data:`MAX_TURN_DEG`, or x runs backwards (screen px).
+    """The trail up to its first impact (screen px, y down): points in order until the
+    heading of the path turns by more than :data:`MAX_TURN_DEG` or x runs backwards, then
+    the longest start of those that one parabola y(x) fits within :data:`MAX_FIT_PX`.
 
     >>> arc = [(x, 300 - 0.8 * x + 0.002 * x * x) for x in range(0, 400, 20)]
     >>> bounce = [(400.0, 270.0), (410.0, 250.0)]   # up again: it hit something
     >>> len(free_flight(arc + bounce)) == len(arc)
     True
+    >>> slide = [(400.0 + 20 * k, arc[-1][1] - 1.0 * k) for k in range(1, 8)]  # along a roof
+    >>> len(free_flight(arc + slide)) - len(arc) <= 1
+    True
     """
+    return _parabola_start(_unturned(trail))
+
+
+def _unturned(trail: Sequence[Sequence[float]]) -> list[tuple[float, float]]:
+    """The trail's points until its heading turns by more than :data:`MAX_TURN_DEG` or x
+    runs backwards."""
     pts = [(float(p[0]), float(p[1])) for p in trail]
     if len(pts) < 3:
         return pts
@@ -65,6 +86,35 @@ def free_flight(trail: Sequence[Sequence[float]]) -> list[tuple[float, float]]:
 
 def _heading(a: tuple[float, float], b: tuple[float, float]) -> float:
     return math.degrees(math.atan2(a[1] - b[1], b[0] - a[0]))  # y up
+
+
+def _fits(pts: list[tuple[float, float]], n: int) -> bool:
+    """Whether one parabola y(x) fits the first ``n`` points within :data:`MAX_FIT_PX`."""
+    xy = np.asarray(pts[:n])
+    x = xy[:, 0] - xy[0, 0]
+    try:
+        coef = np.polyfit(x, xy[:, 1], 2)
+    except (np.linalg.LinAlgError, ValueError):
+        return False
+    return bool(np.abs(np.polyval(coef, x) - xy[:, 1]).max() <= MAX_FIT_PX)
+
+
+def _parabola_start(pts: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """The longest start of ``pts`` (in flight order, x increasing) that one parabola fits
+    (binary search over its length: a longer start never fits better); [] when not even
+    the first :data:`MIN_TRAIL_POINTS` do."""
+    if len(pts) < MIN_TRAIL_POINTS or _fits(pts, len(pts)):
+        return pts
+    lo, hi = MIN_TRAIL_POINTS, len(pts)   # lo fits, hi does not
+    if not _fits(pts, lo):
+        return []
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if _fits(pts, mid):
+            lo = mid
+        else:
+            hi = mid
+    return pts[:lo]
 
 
 def trail_of(ground_truth: Any) -> list[tuple[float, float]]:
@@ -88,16 +138,19 @@ def trail_of(ground_truth: Any) -> list[tuple[float, float]]:
 @dataclass(frozen=True)
 class FlightCheck:
     """One observed flight against the model: its free-flight points, the RMS vertical error
-    (px) of the model's prediction before and after calibrating on it, and the model then."""
+    (px) of the model's prediction before and after calibrating on it, the model then, and
+    where the flight was seen ("ground truth" or "screenshot": vision's trail)."""
 
     points: int
     error_px: float
     calibrated_error_px: float
     model: str
+    source: str = "ground truth"
 
     def to_json(self) -> dict[str, Any]:
         return {"points": self.points, "error_px": round(self.error_px, 2),
-                "calibrated_error_px": round(self.calibrated_error_px, 2), "model": self.model}
+                "calibrated_error_px": round(self.calibrated_error_px, 2), "model": self.model,
+                "source": self.source}
 
 
 class ModelKeeper:
@@ -115,6 +168,7 @@ class ModelKeeper:
         self._sized = forced is not None
         self._fitted = forced is not None
         self.checks: list[FlightCheck] = []
+        self._expected: tuple[tuple[float, ...], tuple[float, ...]] | None = None
 
     def _say(self, why: str) -> None:
         self.why = why
@@ -139,10 +193,11 @@ class ModelKeeper:
         return True
 
     def on_flight(self, trail: Sequence[Sequence[float]], sling: Sequence[float],
-                  release: Sequence[float]) -> tuple[bool, FlightCheck | None]:
+                  release: Sequence[float], source: str = "ground truth"
+                  ) -> tuple[bool, FlightCheck | None]:
         """An observed flight of a shot released at ``release``: the first one picks the model
-        that fits it best (unless fixed), every one calibrates it. Returns (model changed,
-        the check; None when the trail is too short to say anything)."""
+        that fits it best (unless fixed), every one calibrates it. Returns (model changed or
+        calibrated, the check; None when the trail is too short to say anything)."""
         pts = free_flight(trail)
         if len(pts) < MIN_TRAIL_POINTS:
             return False, None
@@ -167,12 +222,31 @@ class ModelKeeper:
             self.events("calibration_failed", f"the flight could not be fitted: {exc}",
                         logging.INFO)
             return False, None
-        check = FlightCheck(len(pts), error, after, self.model.name)
+        check = FlightCheck(len(pts), error, after, self.model.name, source)
         self.checks.append(check)
-        self.events("flight", f"flight of {len(pts)} points: {before.name} predicted it within "
+        self.events("flight", f"flight of {len(pts)} points ({source}): {before.name} "
+                    f"predicted it within "
                     f"{error:.1f} px RMS, {self.model.name} calibrated {after:.1f} px",
                     logging.INFO, **check.to_json())
         return self.model != before, check
+
+    def expect_trail(self, sling: Sequence[float], release: Sequence[float]) -> None:
+        """A shot from the sling box ``sling`` released at ``release`` (screen px) was made
+        where the server shows no flight: the trail in the next scene is its flight
+        (:meth:`on_trail`)."""
+        self._expected = (tuple(float(v) for v in sling), tuple(float(v) for v in release))
+
+    def on_trail(self, trail: Sequence[Sequence[float]]) -> tuple[bool, FlightCheck | None]:
+        """The trail vision found in the first scene after an expected shot (any other scene's
+        is not that shot's): :meth:`on_flight` with it. The expectation is used up either way:
+        a scene without a trail (the level ended, a reload) says nothing about the shot."""
+        if self._expected is None:
+            return False, None
+        sling, release = self._expected
+        self._expected = None
+        if not trail:
+            return False, None
+        return self.on_flight(trail, sling, release, source="screenshot")
 
     def summary(self) -> dict[str, Any]:
         """For ``summary.json``: the model, why, its parameters and the flights seen."""

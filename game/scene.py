@@ -14,6 +14,7 @@ integer vertices in the same frame, outer outline, no repeated closing vertex.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -47,6 +48,17 @@ def _check_polygon(name: str, polygon: tuple) -> Polygon:
     except (TypeError, ValueError) as exc:
         raise SceneError(
             f"{name}: expected a sequence of (x, y) vertices, got {polygon!r}") from exc
+
+
+def _check_trail(trail: Any) -> tuple[tuple[float, float], ...]:
+    try:
+        points = tuple((float(x), float(y)) for x, y in trail)
+    except (TypeError, ValueError) as exc:
+        raise SceneError(f"Scene.trail: expected a sequence of (x, y) points, got {trail!r}"
+                         ) from exc
+    if not all(math.isfinite(x) and math.isfinite(y) for x, y in points):
+        raise SceneError(f"Scene.trail: expected finite (x, y) points, got {points!r}")
+    return points
 
 
 @dataclass(frozen=True)
@@ -152,6 +164,9 @@ class Scene:
     "menu screen", ...) and is "" otherwise. ``ground_y`` is the row of the ground surface (or
     None). ``representation`` is the (height, width, 3) uint8 zone image in the BTC encoding
     (channel 0 type id, channels 1–2 outward normal + 127), or None for unusable input.
+    ``trail`` is the last shot's trail (:mod:`vision.trail`): (x, y) points in flight order,
+    continuous screen px (pixel (i, j) covers [i, i + 1) × [j, j + 1), as the ground truth's
+    ``Trajectory``), () when none is seen.
     """
 
     width: int
@@ -165,6 +180,7 @@ class Scene:
     hills: tuple[Hill, ...] = ()
     ground_y: int | None = None
     representation: np.ndarray | None = field(default=None, repr=False)
+    trail: tuple[tuple[float, float], ...] = ()
 
     def __post_init__(self) -> None:
         if self.width < 0 or self.height < 0:
@@ -173,6 +189,7 @@ class Scene:
             raise SceneError("Scene: a scene without a sling needs a reason")
         for name in ("pigs", "birds", "blocks", "tnt", "hills"):
             object.__setattr__(self, name, tuple(getattr(self, name)))
+        object.__setattr__(self, "trail", _check_trail(self.trail))
         rep = self.representation
         if rep is not None and (rep.dtype != np.uint8 or rep.shape != (self.height, self.width, 3)):
             raise SceneError(
@@ -208,4 +225,5 @@ class Scene:
             "tnt": [{"bbox": list(t.bbox)} for t in self.tnt],
             "hills": [{"polygon": [list(v) for v in h.polygon]} for h in self.hills],
             "ground_y": self.ground_y,
+            "trail": [[round(x, 2), round(y, 2)] for x, y in self.trail],
         }

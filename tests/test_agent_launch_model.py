@@ -3,8 +3,10 @@ dialect and the screenshot size, checked against the first flight the server sho
 between shots, overridden by ``--launch-model``, said in the log and in ``summary.json``.
 
 The games here are the simulator in process (:class:`protocol.local.LocalClient`), speaking
-the Science Birds dialect (whose ground truth carries the flight) while flying birds with one
-model or the other — the case ``cornershot serve --dialect sciencebirds`` makes today.
+the Science Birds dialect (whose ground truth carries the flight) or the aibirds dialect (no
+ground truth, as the 2014 server: the flight is the trail vision sees in the next screenshot)
+while flying birds with one model or the other — the cases ``cornershot serve --dialect
+sciencebirds|aibirds --launch-model …`` make.
 """
 
 from __future__ import annotations
@@ -33,9 +35,9 @@ def btc_levels():
     return load_levels(bundled_levels("btc_0[12]*.xml"))  # naive loses them: several shots
 
 
-def _play(levels, sim_model: str, tmp_path, **cfg):
+def _play(levels, sim_model: str, tmp_path, dialect: str = "sciencebirds", **cfg):
     client = LocalClient(lambda: SimulatorBackend(levels, launch_model=sim_model),
-                         dialect="sciencebirds")
+                         dialect=dialect)
     config = PlayConfig(**{"max_attempts": 1, "strict": True, **cfg})
     result = play_round(client, strategy="naive", config=config, out=tmp_path,
                         save_images=False)
@@ -115,3 +117,60 @@ def test_a_client_without_ground_truth_is_never_asked_for_it(caplog):
           config=PlayConfig(strict=True, settle_poll_s=0.01), draw=lambda *a: a[0],
           clock=clock, sleep=clock.sleep).play()
     assert client.calls["get_ground_truth_without_screenshot"] >= 1
+
+
+@pytest.mark.parametrize("sim_model", ["sciencebirds", "aibirds2014"])
+def test_without_ground_truth_the_trail_picks_and_calibrates_the_model(btc_levels, tmp_path,
+                                                                       sim_model):
+    """The aibirds dialect (the 2014 server: no ground truth) starts with the 2014 model; the
+    trail vision traces in the screenshot after the first shot picks the model the birds fly
+    with, and every flight calibrates it within 1 px RMS; the next flights are predicted
+    within 1 px."""
+    result, summary = _play(btc_levels, sim_model, tmp_path, dialect="aibirds")
+    models = [r.launch_model for r in result.records]
+    assert models[0] == "aibirds2014" and set(models[1:]) == {sim_model}
+    assert summary["launch_model"]["name"] == sim_model
+    flights = summary["launch_model"]["flights"]
+    assert len(flights) >= 2 and {f["source"] for f in flights} == {"screenshot"}
+    assert all(f["calibrated_error_px"] <= 1.0 for f in flights)
+    assert all(f["error_px"] <= 1.0 for f in flights[1:])
+    if sim_model == "sciencebirds":
+        assert flights[0]["error_px"] > 3
+        assert summary["launch_model"]["why"].startswith("the first flight fits sciencebirds")
+    events = [json.loads(x) for x in (tmp_path / "events.jsonl").read_text().splitlines()]
+    said = [e["model"] for e in events if e["event"] == "launch_model"]
+    assert said == (["aibirds2014", "sciencebirds"] if sim_model == "sciencebirds"
+                    else ["aibirds2014"])
+
+
+def test_a_trail_counts_only_for_the_shot_expected():
+    """Only the first scene after a shot made without ground truth is that shot's flight."""
+    keeper = ModelKeeper(None, "aibirds", EventLog(None))
+    model = get_model("sciencebirds")
+    release = (-200, 700)
+    flight = model.fly(SLING, release)
+    trail = [(x, float(flight.y_at(x))) for x in range(int(flight.origin[0]) + 30, 600, 10)]
+    assert keeper.on_trail(trail) == (False, None)          # no shot expected
+    keeper.expect_trail(SLING, release)
+    assert keeper.on_trail(()) == (False, None)              # that scene showed none
+    assert keeper.on_trail(trail) == (False, None)           # the expectation is used up
+    keeper.expect_trail(SLING, release)
+    changed, check = keeper.on_trail(trail)
+    assert changed and keeper.model.name == "sciencebirds" and check is not None
+    assert check.source == "screenshot" and check.calibrated_error_px < 0.5
+    fixed = ModelKeeper("aibirds2014", "aibirds", EventLog(None))
+    fixed.expect_trail(SLING, release)
+    fixed.on_trail(trail)
+    assert fixed.model.name == "aibirds2014"                 # --launch-model: only calibrated
+
+
+def test_a_slide_along_a_roof_is_not_part_of_the_free_flight():
+    """A bird that lands on a roof and slides leaves the parabola without turning sharply:
+    only the parabola's part is the free flight."""
+    model = get_model("aibirds2014")
+    release = (-491, 539)
+    flight = model.fly(SLING, release)
+    xs = range(int(flight.origin[0]) + 20, 560, 10)
+    arc = [(x, float(flight.y_at(x))) for x in xs]
+    slide = [(arc[-1][0] + 10 * k, arc[-1][1] + 0.5 * k) for k in range(1, 15)]
+    assert len(arc) <= len(free_flight(arc + slide)) <= len(arc) + 2

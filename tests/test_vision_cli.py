@@ -6,11 +6,11 @@ import json
 
 from test_vision_synthetic import make_scene
 
-from agent.cli import main
+from cornershot.cli import main
 from vision.image_io import read_rgb, write_rgb
 
 KEYS = ["file", "width", "height", "sling", "reference_point", "scale", "reason", "pigs",
-        "birds", "blocks", "tnt", "hills", "ground_y"]
+        "birds", "blocks", "tnt", "hills", "ground_y", "trail"]
 
 
 def test_json_lines_overlay_and_representation(tmp_path, capsys):

@@ -3,8 +3,9 @@
 :func:`analyse` takes an (H, W, 3) uint8 RGB array of any size (840×480 Chrome, 640×480
 Science Birds, simulator renders), tells which game drew it (:mod:`vision.look`), finds the
 HUD's elements (:mod:`vision.hud`), classifies every pixel through the colour table once, then
-finds the ground line, the sling, pigs, birds, hills, blocks and TNT, and paints the BTC zone
-representation. Bad input never raises: it gives a Scene with ``sling=None`` and a ``reason``.
+finds the ground line, the sling, pigs, birds, hills, blocks and TNT, paints the BTC zone
+representation and traces the last shot's trail dots (:mod:`vision.trail`). Bad input never
+raises: it gives a Scene with ``sling=None`` and a ``reason``.
 
 >>> scene = analyse(np.zeros((480, 840, 3), np.uint8))
 >>> scene.sling is None, scene.reason
@@ -34,6 +35,7 @@ from vision.look import Look, detect_look
 from vision.pigs import find_pigs
 from vision.slingshot import find_sling
 from vision.tnt import find_tnt
+from vision.trail import find_trail
 
 log = logging.getLogger(__name__)
 
@@ -153,15 +155,24 @@ def _analyse(image: np.ndarray, lut: np.ndarray) -> Scene:
     types = _to_image(band_types, y0, height)
     if ground_y is not None:
         types[y1:] = Cell.GROUND
-    return _scene(width, height, y0, ground_y, sling_b, pigs, birds, blocks, tnt, hills,
-                  rep.encode(types))
-
-
-def _scene(width: int, height: int, y0: int, ground_y: int | None, sling_b: Sling | None,
-           pigs: list[Pig], birds: list[Bird], blocks: list[Block], tnt: list[TNT],
-           hills: list[Hill], representation: np.ndarray) -> Scene:
-    """The Scene, every band coordinate shifted back by y0 rows."""
     sling = None if sling_b is None else replace(sling_b, y=sling_b.y + y0)
+    # the last shot's dots: the whole screenshot above the ground (the trail rises above the
+    # band), not the HUD; a defect there must not cost the scene
+    try:
+        trail = find_trail(image, None if sling is None else sling.box, scene_full, ground_y)
+    except Exception:
+        log.exception("the trail could not be traced on a %s image", image.shape)
+        trail = ()
+    return _scene(width, height, y0, ground_y, sling, pigs, birds, blocks, tnt, hills,
+                  rep.encode(types), trail)
+
+
+def _scene(width: int, height: int, y0: int, ground_y: int | None, sling: Sling | None,
+           pigs: list[Pig], birds: list[Bird], blocks: list[Block], tnt: list[TNT],
+           hills: list[Hill], representation: np.ndarray,
+           trail: tuple[tuple[float, float], ...]) -> Scene:
+    """The Scene, every band coordinate (not the sling's, not the trail's) shifted back by y0
+    rows."""
     reason = ""
     if sling is None:
         reason = ("no slingshot found (menu or level-selection screen, or not in play)"
@@ -175,4 +186,4 @@ def _scene(width: int, height: int, y0: int, ground_y: int | None, sling_b: Slin
         tnt=tuple(replace(t, bbox=(t.bbox[0], t.bbox[1] + y0, t.bbox[2], t.bbox[3]))
                   for t in tnt),
         hills=tuple(replace(h, polygon=_shift_poly(h.polygon, y0)) for h in hills),
-        ground_y=ground_y, representation=representation)
+        ground_y=ground_y, representation=representation, trail=trail)
