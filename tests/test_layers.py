@@ -28,6 +28,7 @@ ALLOWED: dict[str, frozenset[str]] = {
     "benchmarks": frozenset(
         {"game", "protocol", "vision", "planner", "simulator", "strategy", "agent"}
     ),
+    "cornershot": frozenset({"game", "protocol", "vision", "planner", "simulator", "strategy", "agent", "benchmarks"}),  # noqa: E501 - the top layer
 }
 
 #: Violations being removed right now (issue 12); whoever fixes one deletes its line here.
