@@ -131,8 +131,9 @@ class Template:
     ring_kernel: np.ndarray = field(init=False, repr=False)
 
 
-def _outline_px(block_type: str, rotation: float, ppu: float) -> np.ndarray:
-    """The block's outline (N, 2) in px relative to its position, y down."""
+def outline_px(block_type: str, rotation: float, ppu: float) -> np.ndarray:
+    """A block type's outline (N, 2) float64 in px relative to its position (screen axes,
+    y down) at ``rotation`` degrees CCW and ``ppu`` px per world unit; circles as 32-gons."""
     r = circle_radius(block_type)
     if r is not None:
         a = np.arange(32) * (2 * math.pi / 32)
@@ -191,7 +192,7 @@ def templates(ppu: float) -> tuple[Template, ...]:
                         if t is not None:
                             out.append(t)
                 continue
-            poly = _outline_px(block_type, rot, ppu)
+            poly = outline_px(block_type, rot, ppu)
             seen: set[bytes] = set()
             for phase in (0.0, 0.5):
                 mask, origin = _raster(poly, phase)

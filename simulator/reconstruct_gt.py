@@ -36,9 +36,10 @@ import numpy as np
 
 from game.camera import Camera
 from simulator import levels as lv
-from simulator.geometry import BLOCK_SIZES, circle_radius, local_outline, rotate_exact
+from simulator.geometry import BLOCK_SIZES, circle_radius
 from simulator.params import PhysicsParams
 from simulator.reconstruct_camera import Measured, view_from
+from simulator.reconstruct_fit import outline_px
 from simulator.reconstruct_level import (
     BIRD_NAMES,
     ReconstructError,
@@ -237,13 +238,7 @@ def _centroid(poly: np.ndarray) -> np.ndarray:
 @lru_cache(maxsize=4096)
 def _nominal(block_type: str, rotation: float, ppu: float) -> tuple[np.ndarray, np.ndarray]:
     """A block type's outline (N, 2) px about its position, y down, and its centroid."""
-    r = circle_radius(block_type)
-    if r is not None:
-        a = np.arange(32) * (2 * math.pi / 32)
-        pts = np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
-    else:
-        pts = np.asarray(rotate_exact(local_outline(block_type), rotation), np.float64)
-    px = np.stack([pts[:, 0] * ppu, -pts[:, 1] * ppu], axis=1).astype(np.float32)
+    px = outline_px(block_type, rotation, ppu).astype(np.float32)
     return px, _centroid(px)
 
 
