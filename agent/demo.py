@@ -9,17 +9,15 @@ and given to the agent, so the agent aims with the physics it is played with.
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import replace
 from pathlib import Path
 
-from tqdm import tqdm
-
 from agent.config import PlayConfig
-from agent.levels import LevelStats, select_levels
-from agent.report import report
+from agent.levels import select_levels
+from agent.report import LevelStatus, report
 from agent.session import play_round, simulator_model, simulator_server, stop_on_signals
+from game.cli_support import RunFailed
 from protocol.client import AgentClient
 from simulator.levels import bundled_level_paths
 
@@ -31,40 +29,29 @@ def run_demo(
     out: str | Path | None = None,
     as_json: bool = False,
     sim_model: str | None = None,
+    quiet: bool = False,
 ) -> int:
     """Play the bundled levels in-process; print the table (or one JSON line); exit code.
 
     ``sim_model`` the simulator's launch model (None: its default); the agent is given the
-    same one."""
+    same one. ``quiet`` no progress bar (:class:`agent.report.LevelStatus`)."""
     paths = list(bundled_level_paths())
     if not paths:
-        print("cornershot demo: no bundled levels (simulator/data/levels)", file=sys.stderr)
-        return 1
+        raise RunFailed("no bundled levels", "expected simulator/data/levels/*.xml in the "
+                        "installed package")
     model = simulator_model(sim_model)
     config = replace(config, launch_model=model.name)
     n_levels = len(select_levels(config.levels, len(paths)))
-    done: set[int] = set()
-    won: set[int] = set()
     start = time.monotonic()
     title = (f"cornershot demo ({strategy}) on {n_levels} bundled levels, simulator launch "
              f"model {model.name}")
-    with simulator_server(paths, launch_model=model) as server, tqdm(
-        total=n_levels, desc="demo", unit="level", file=sys.stderr, leave=False
-    ) as bar, stop_on_signals():
-
-        def on_level(stats: LevelStats) -> None:
-            if stats.won:
-                won.add(stats.level)
-            if not stats.open and stats.level not in done:
-                done.add(stats.level)
-                bar.update(1)
-            bar.set_postfix(won=len(won), level=stats.level)
-
+    status = LevelStatus("cornershot demo", total=n_levels, desc="demo", quiet=quiet)
+    with simulator_server(paths, launch_model=model) as server, status, stop_on_signals():
         host, port = server.address
         client = AgentClient(host, port, timeout=120.0)
         result = play_round(client, strategy=strategy, config=config, out=out,
-                            on_level=on_level)
-        bar.update(n_levels - bar.n)
+                            on_level=status.on_level)
+        status.finish()
     report(result, as_json, title=title)
     if not as_json:
         print(f"{time.monotonic() - start:.1f} s")

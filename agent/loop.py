@@ -184,7 +184,7 @@ class Agent:
             return
         summary = {**result.to_json(), "stop_reason": result.stop_reason,
                    "exit_code": result.exit_code, "shots_logged": slog.next_shot_number() - 1,
-                   "launch_model": result.launch_model}
+                   "launch_model": result.launch_model, "seed": self.config.seed}
         try:
             try:
                 slog.write_summary(summary)

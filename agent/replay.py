@@ -4,7 +4,7 @@ For every ``*.png`` in ``DIR`` (sorted by name; a ``cornershot play --out`` fold
 its ``shots/*-screen.png`` are used and earlier overlays skipped) it runs vision and the
 strategy's quick decision (:meth:`strategy.policy.RuleThinker.quick`, the shot the agent takes
 on a scene it sees for the first time; the naive fallback when that fails), writes an overlay
-``OUT/<stem>-overlay.png`` and prints one JSON line::
+``OUT/<stem>-overlay.png`` and prints one line (``--json``: one JSON object)::
 
     {"file": "scene_1.png", "scene": {...}, "plan": {...} | null, "error": null | "...",
      "vision_s": 0.05, "decision_s": 0.4, "overlay": "OUT/scene_1-overlay.png"}
@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import logging
+import sys
 import time
 from pathlib import Path
 from typing import IO, Any
@@ -27,6 +28,7 @@ from PIL import Image
 from agent.observe import See
 from agent.overlay_draw import draw_overlay
 from agent.records import jsonable, summarise_scene
+from game.cli_support import track
 from game.plan import ShotPlan
 from game.scene import Scene
 from strategy.fallbacks import fallback_plan
@@ -100,6 +102,24 @@ def replay_one(path: Path, out: Path | None, thinker: Thinker, see: See, budget_
     return line
 
 
+def text_line(line: dict[str, Any]) -> str:
+    """The human line of one screenshot's replay (``replay`` without ``--json``).
+
+    >>> text_line({"file": "a.png", "error": "no sling: black", "plan": None,
+    ...            "decision_s": None})
+    'a.png: no shot (no sling: black)'
+    """
+    plan = line.get("plan")
+    if plan is None:
+        return f"{line['file']}: no shot ({line['error']})"
+    target = plan.get("target")
+    at = f" at ({target[0]:.0f}, {target[1]:.0f})" if target else ""
+    tap = f", tap {plan['tap_ms']} ms" if plan.get("tap_ms") else ""
+    note = f" ({line['error']})" if line.get("error") else ""
+    return (f"{line['file']}: {plan['method']}{at}, launch {plan['launch_angle_deg']:.1f} deg"
+            f"{tap}; vision {line['vision_s']:.2f} s, decision {line['decision_s']:.2f} s{note}")
+
+
 def replay_folder(
     folder: str | Path,
     *,
@@ -109,27 +129,33 @@ def replay_folder(
     stream: IO[str],
     see: See | None = None,
     thinker: Thinker | None = None,
+    as_json: bool = True,
+    seed: int = 0,
 ) -> int:
-    """Replay every screenshot in ``folder``; one JSON line each on ``stream``; exit code.
+    """Replay every screenshot in ``folder``; one line each on ``stream`` (a JSON object, or
+    with ``as_json`` False :func:`text_line`); exit code.
 
-    ``out`` defaults to ``out/replay/<folder name>``. Returns 0 when at least one screenshot
-    was replayed, 1 when the folder is missing or holds none. ``see``/``thinker`` override
-    vision and the strategy (tests).
+    ``out`` defaults to ``out/replay/<folder name>`` in the working directory. Returns 0 when
+    at least one screenshot was replayed, 1 when the folder is missing or holds none (the line
+    saying so on stderr). ``seed`` seeds the naive strategy's random choices;
+    ``see``/``thinker`` override vision and the strategy (tests).
     """
     src = Path(folder)
     if not src.is_dir():
-        log.error("replay: %s is not a folder", src)
-        print(f"cornershot replay: {src} is not a folder", file=stream)
+        print(f"cornershot replay: {src} is not a folder (expected a folder of PNG "
+              f"screenshots)", file=sys.stderr)
         return 1
     files = screenshot_files(src)
     if not files:
-        print(f"cornershot replay: no PNG screenshots in {src}", file=stream)
+        print(f"cornershot replay: no PNG screenshots in {src} (expected *.png, or a play "
+              f"records folder)", file=sys.stderr)
         return 1
     dest = Path(out) if out is not None else Path("out") / "replay" / src.resolve().name
     dest.mkdir(parents=True, exist_ok=True)
-    thinker = thinker or RuleThinker(strategy)
-    for path in files:
+    thinker = thinker or RuleThinker(strategy, seed=seed)
+    for path in track(files, desc="replay", unit="png"):
         line = replay_one(path, dest, thinker, see or analyse, budget_s)
-        stream.write(json.dumps(line, separators=(",", ":")) + "\n")
+        stream.write((json.dumps(line, separators=(",", ":")) if as_json else text_line(line))
+                     + "\n")
         stream.flush()
     return 0

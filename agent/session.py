@@ -118,8 +118,10 @@ def bundled_levels(pattern: str = "*.xml") -> list[Path]:
 
 def simulator_model(launch_model: str | LaunchModel | None = None) -> LaunchModel:
     """The launch model the simulator flies birds with: ``launch_model`` (a name or a model),
-    or the simulator's default (:data:`simulator.launch.DEFAULT_LAUNCH_MODEL`). In-process
-    runners pass this same model to the agent (``PlayConfig(launch_model=….name)``)."""
+    or the simulator's default (:data:`simulator.launch.DEFAULT_LAUNCH_MODEL`, Science Birds).
+    In-process runners pass this same model to the agent (``PlayConfig(launch_model=….name)``):
+    an agent left to pick its own would take the 2014 model for the ``aibirds`` dialect until
+    its first flight's fit says otherwise."""
     return resolve_model(launch_model)
 
 

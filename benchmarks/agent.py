@@ -43,14 +43,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--perturb", default="0.05",
                         help="comma-separated --perturb values to serve (e.g. 0,0.05)")
     parser.add_argument("--seed", type=int, default=0, help="perturbation and policy seed")
-    parser.add_argument("--strategies", default="full,naive")
+    parser.add_argument("--strategies", default="full,naive",
+                        help="comma-separated strategies to compare (full, naive)")
     parser.add_argument("--world", choices=("truth", "vision", "oracle", "none"),
                         default="truth",
                         help="where the full policy's world comes from: the server's ground "
                              "truth rebuilt (the agent's own path; default), vision rebuilt, "
                              "the server's exact state (oracle), or none (the rules alone)")
-    parser.add_argument("--think-seconds", type=float, default=10.0, metavar="S")
-    parser.add_argument("--think-workers", type=int, default=1, metavar="N")
+    parser.add_argument("--think-seconds", type=float, default=10.0, metavar="S",
+                        help="the physics policy's think budget per shot (counted rollouts)")
+    parser.add_argument("--think-workers", type=int, default=1, metavar="N",
+                        help="rollout processes of each agent")
     parser.add_argument("--safety-factor", type=float, default=1.8, metavar="F",
                         help="the think budget's wall-clock safety net, in budgets (a large "
                              "value makes results independent of machine load)")
@@ -58,7 +61,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="launch-speed range of the policy's perturbed worlds (±F)")
     parser.add_argument("--jobs", type=int, default=2, metavar="N",
                         help="levels played at once (worker processes; default 2)")
-    parser.add_argument("--max-attempts", type=int, default=1, metavar="N")
+    parser.add_argument("--max-attempts", type=int, default=1, metavar="N",
+                        help="losses on a level before it is left")
+    parser.add_argument("--launch-model", choices=("sciencebirds", "aibirds2014"), default=None,
+                        help="the launch model the simulator flies birds with, told to the "
+                             "agent (default: the simulator's, sciencebirds)")
     parser.add_argument("--json", action="store_true", help="one JSON line with every figure")
 
 
@@ -76,6 +83,7 @@ class Job:
     max_attempts: int
     robust_speed: float = 0.02
     safety_factor: float = 1.8
+    launch_model: str | None = None
 
 
 def _shared() -> Path:
@@ -120,7 +128,7 @@ def play_job(job: Job) -> dict[str, Any]:
 
     # a seed per level: the server draws level k's perturbation from (seed, k)
     backend = SimulatorBackend([job.path], perturb=job.perturb,
-                               seed=job.seed * 100_003 + job.index)
+                               seed=job.seed * 100_003 + job.index, launch_model=job.launch_model)
 
     def oracle(_scene: Scene) -> Sight | None:
         return oracle_sight(backend.world, backend.width, backend.height,
@@ -203,7 +211,8 @@ def _jobs(args: argparse.Namespace) -> list[Job]:
                 for strategy in strategies:
                     jobs.append(Job(name, str(path), i, strategy, p, args.seed, args.world,
                                     args.think_seconds, args.think_workers, args.max_attempts,
-                                    args.robust_speed, args.safety_factor))
+                                    args.robust_speed, args.safety_factor,
+                                    args.launch_model))
     return jobs
 
 
@@ -239,7 +248,8 @@ def _print(args: argparse.Namespace, table: dict[str, Any], rows: list[dict[str,
            wall: float, load: float) -> None:
     print(f"bench agent: {len(rows)} games, {args.max_attempts} attempt(s) each, think "
           f"{args.think_seconds:g} s × {args.think_workers} worker(s), {args.jobs} level(s) at "
-          f"once, world {args.world}, seed {args.seed}; wall {wall:.0f} s, load {load:.2f} at "
+          f"once, world {args.world}, seed {args.seed}, launch model "
+          f"{args.launch_model or 'the simulator default'}; wall {wall:.0f} s, load {load:.2f} at "
           "start")
     print(f"{'set':<8} {'perturb':>7} {'strategy':<8} {'won':>7} {'score':>9} {'shots':>5} "
           f"{'median s':>8} {'worst s':>7} {'peak MB':>7}")

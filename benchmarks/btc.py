@@ -20,7 +20,6 @@ import argparse
 import json
 import os
 import platform
-import sys
 import time
 from pathlib import Path
 
@@ -29,6 +28,7 @@ from pathlib import Path
 # hits keeps its 0.5° core). planner.defaults imports nothing; the planner itself (numpy,
 # OpenCV: 110 ms) is imported in the functions, since every `cornershot` start imports this
 # module to build its parser.
+from game.cli_support import UsageError, add_alias, output_dir_type, shared_path, track
 from planner.defaults import CORE_DEG, MAX_EXPANSIONS, SPEED_REF
 
 #: published figure for the authors' implementation on the same scenes (scenes' README)
@@ -36,16 +36,16 @@ REFERENCE_US_PER_EXPANSION = 230.0
 
 
 def _default_scenes() -> Path:
-    env = os.environ.get("CORNERSHOT_SHARED")
-    base = Path(env) if env else Path(__file__).resolve().parents[1].parent / "shared"
-    return base / "btc"
+    return shared_path() / "btc"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenes", type=Path, default=_default_scenes(),
                         help="folder with scenes.json and the scene PNGs (default ../shared/btc)")
-    parser.add_argument("--edges", default="6,8,10,12", help="zone edge lengths, comma-separated")
-    parser.add_argument("--out", type=Path, default=Path("btc-bench"), help="output folder")
+    parser.add_argument("--edges", default="6,8,10,12", metavar="LIST",
+                        help="zone edge lengths in px, comma-separated")
+    parser.add_argument("--out", type=output_dir_type, default="btc-bench", metavar="DIR",
+                        help="output folder for btc.json, btc.md and btc.png")
     parser.add_argument("--max-expansions", type=int, default=MAX_EXPANSIONS,
                         help=f"work bound of the search (default {MAX_EXPANSIONS})")
     parser.add_argument("--modes", default="paper,qualitative,refined",
@@ -55,7 +55,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "refined (qualitative + numeric refinement)")
     parser.add_argument("--no-refine", action="store_true", help="only the qualitative mode")
     parser.add_argument("--no-scan", action="store_true", help="skip the numeric-scan baseline")
-    parser.add_argument("--only", default="", help="comma-separated scene names (e.g. BTC-4)")
+    parser.add_argument("--levels", dest="only", default="", metavar="NAMES",
+                        help="comma-separated scene names, e.g. BTC-4 (default: all ten)")
+    add_alias(parser, "--only", "--levels", dest="only")
     parser.add_argument("--speed-ref", type=float, default=SPEED_REF,
                         help="refined and scan modes: the launch speed follows the AIBirds "
                              "table, the scene's velocity being that of table speed SPEED_REF "
@@ -140,9 +142,9 @@ def run(args: argparse.Namespace) -> int:
 
     cfg_path = args.scenes / "scenes.json"
     if not cfg_path.is_file():
-        print(f"cornershot bench btc: no scenes.json in {args.scenes} (expected the BTC scenes "
-              "folder, e.g. ../shared/btc)", file=sys.stderr)
-        return 2
+        raise UsageError(f"--scenes: no scenes.json in {args.scenes}",
+                         "expected the BTC scenes folder, e.g. ../shared/btc; set "
+                         "$CORNERSHOT_SHARED")
     cfg = json.loads(cfg_path.read_text())
     scenes = cfg["scenes"]
     if args.only:
@@ -155,7 +157,7 @@ def run(args: argparse.Namespace) -> int:
     speed_ref = args.speed_ref if args.speed_ref and args.speed_ref > 0 else None
     game = SearchParams(speed_ref=speed_ref, core_deg=args.core)
     rows = []
-    for s in scenes:
+    for s in track(scenes, desc="btc", unit="scene"):
         rep = load_representation(args.scenes / s["image"])
         truth = s["possible_intervals_deg"]
         model_truth = None

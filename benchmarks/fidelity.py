@@ -37,13 +37,14 @@ from __future__ import annotations
 import argparse
 import json
 import multiprocessing
-import os
 import random
 import re
 import time
 from collections import defaultdict
 from pathlib import Path
 from typing import Any
+
+from game.cli_support import UsageError, shared_path, track
 
 # The simulator is imported where it is used: every ``cornershot`` command loads this module
 # to register ``bench fidelity``, and the simulator's imports would double its start-up time.
@@ -63,11 +64,13 @@ PUBLISHED_COLUMN = "Pig Shooter"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--levels", type=Path, default=None,
                         help="folder of Phy-Q templates (default ../shared/levels/phyq)")
-    parser.add_argument("--seeds", type=int, default=5, help="attempts per template")
-    parser.add_argument("--jobs", type=int, default=2, help="worker processes")
+    parser.add_argument("--seeds", type=int, default=5, metavar="K",
+                        help="seeded attempts per template (seeds 0..K-1)")
+    parser.add_argument("--jobs", type=int, default=2, metavar="N", help="worker processes")
     parser.add_argument("--launch-model", default="sciencebirds",
-                        choices=("sciencebirds", "aibirds2014"))
-    parser.add_argument("--size", default="640x480", help="screenshot size WxH")
+                        choices=("sciencebirds", "aibirds2014"),
+                        help="how the simulator launches birds (default sciencebirds, as Phy-Q)")
+    parser.add_argument("--size", default="640x480", metavar="WxH", help="screenshot size")
     parser.add_argument("--planner", choices=("game", "organisers"), default="game",
                         help="aim with the game's launch model (default) or the organisers' "
                              "planner to the letter")
@@ -77,8 +80,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _shared() -> Path:
-    env = os.environ.get("CORNERSHOT_SHARED")
-    return Path(env) if env else Path(__file__).resolve().parents[2] / "shared"
+    return shared_path()
 
 
 def scenario_of(path: Path) -> str:
@@ -186,17 +188,18 @@ def run(args: argparse.Namespace) -> int:
     folder = args.levels or _shared() / "levels" / "phyq"
     files = sorted(folder.glob("*_*_*_*.xml"))
     if not files:
-        print(f"bench fidelity: no Phy-Q templates in {folder}")
-        return 2
+        raise UsageError(f"--levels: no Phy-Q templates in {folder}",
+                         "expected A_B_C_D.xml files; set $CORNERSHOT_SHARED")
     width, height = (int(v) for v in args.size.lower().split("x"))
     jobs = [(str(f), seed, args.launch_model, width, height, args.planner, args.sb_speed)
             for f in files for seed in range(args.seeds)]
     t0 = time.perf_counter()
     if args.jobs > 1:
-        with multiprocessing.Pool(args.jobs) as pool:
-            results = pool.map(play, jobs, chunksize=1)
+        with multiprocessing.Pool(args.jobs) as pool:  # imap: in order, as map, with a bar
+            results = list(track(pool.imap(play, jobs, chunksize=1), total=len(jobs),
+                                 desc="fidelity", unit="attempt"))
     else:
-        results = [play(j) for j in jobs]
+        results = [play(j) for j in track(jobs, desc="fidelity", unit="attempt")]
     wall = time.perf_counter() - t0
     readme = folder / "README.md"
     paper = published(readme) if readme.is_file() else {}

@@ -45,10 +45,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--clients", default="1,4", help="client counts, comma separated (1,4)")
     parser.add_argument("--repeats", type=int, default=3,
                         help="alternating repeats per figure; the median is reported (3)")
-    parser.add_argument("--width", type=int, default=840)
-    parser.add_argument("--height", type=int, default=480)
+    parser.add_argument("--width", type=int, default=840, metavar="PX",
+                        help="screenshot width (840)")
+    parser.add_argument("--height", type=int, default=480, metavar="PX",
+                        help="screenshot height (480)")
     parser.add_argument("--markdown", action="store_true",
                         help="print the table as Markdown (for benchmarks/RESULTS.md)")
+    parser.add_argument("--json", action="store_true",
+                        help="throughput: print the figures as one JSON object")
     parser.add_argument("--reliability", action="store_true",
                         help="report the reliability figures instead of throughput")
     parser.add_argument("--before", metavar="DIR", default=None,
@@ -192,6 +196,13 @@ def run(args: argparse.Namespace) -> int:
         server.stop()
         bare.close()
 
+    if args.json:  # the same figures as the table, and the in-process client's
+        print(json.dumps({"width": w, "height": h, "bytes": n_bytes, "rounds": args.rounds,
+                          "repeats": args.repeats, "local_ms": round(_local_ms(
+                              image, args.rounds, args.repeats), 4),
+                          "rows": [dict(zip(("clients", "bare_ms", "bare_mb_s", "protocol_ms",
+                                             "protocol_mb_s", "ratio"), r)) for r in rows]}))
+        return 0
     print(f"screenshot {w}×{h} = {n_bytes} bytes per reply; {args.rounds} per client, "
           f"median of {args.repeats}")
     if args.markdown:

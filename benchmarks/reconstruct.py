@@ -28,10 +28,10 @@ import os
 import statistics
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
+from game.cli_support import UsageError, existing_path, shared_path, track
 from game.scene import Scene
 from simulator.backend import SimulatorBackend, settle
 from simulator.levels import Level, bundled_level_paths, load_level
@@ -51,7 +51,7 @@ STABLE_PX = 3.0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("levels", nargs="*", type=Path,
+    parser.add_argument("levels", nargs="*", type=existing_path, metavar="LEVEL",
                         help="level files or folders (default: bundled + ../shared levels)")
     parser.add_argument("--sources", default=",".join(SOURCES),
                         help=f"comma-separated, from {', '.join(SOURCES)}")
@@ -128,8 +128,7 @@ def _levels(args: argparse.Namespace) -> dict[str, list[Level]]:
         from simulator.levels import load_levels
         return {"given": load_levels(args.levels)}
     sets = {"bundled": [load_level(p) for p in bundled_level_paths()]}
-    shared = Path(os.environ.get("CORNERSHOT_SHARED") or
-                  Path(__file__).resolve().parents[2] / "shared") / "levels"
+    shared = shared_path() / "levels"
     if shared.is_dir():
         sets["shared"] = [load_level(p) for p in sorted(shared.glob("*.xml"))]
         sets["phyq"] = [load_level(p) for p in sorted((shared / "phyq").glob("*.xml"))]
@@ -183,8 +182,8 @@ def run(args: argparse.Namespace) -> int:
     sources = [s for s in args.sources.split(",") if s]
     bad = [s for s in sources if s not in SOURCES]
     if bad:
-        print(f"bench reconstruct: unknown source(s) {bad}; expected {SOURCES}")
-        return 2
+        raise UsageError(f"--sources: unknown source(s) {', '.join(bad)}",
+                         f"expected some of {', '.join(SOURCES)}")
     sizes = [tuple(int(v) for v in s.split("x")) for s in args.sizes.split(",") if s]
     tallies: dict[tuple[str, str, str], _Tally] = {}
     times: dict[str, list[float]] = {s: [] for s in sources}
@@ -194,7 +193,7 @@ def run(args: argparse.Namespace) -> int:
     for set_name, levels in _levels(args).items():
         for width, height in sizes:
             size = f"{width}x{height}"
-            for level in levels:
+            for level in track(levels, desc=f"reconstruct {set_name} {size}", unit="level"):
                 seen = see(level, width, height)
                 for source in sources:
                     t0 = time.perf_counter()

@@ -33,14 +33,17 @@ import time
 from pathlib import Path
 from typing import Any
 
+from game.cli_support import add_alias, track
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cycles", type=int, default=10, help="kill-resume cycles (10)")
     parser.add_argument("--seed", type=int, default=0, help="the kills' random moments (0)")
     parser.add_argument("--budget", type=float, default=8.0, metavar="S",
                         help="the reconnect budget of the dead-server probe (8 s)")
-    parser.add_argument("--levels", type=int, default=10, metavar="N",
+    parser.add_argument("--server-levels", dest="levels", type=int, default=10, metavar="N",
                         help="levels the dead server claims to have (10)")
+    add_alias(parser, "--levels", "--server-levels", type=int, dest="levels")
     parser.add_argument("--before", metavar="DIR", default=None,
                         help="also run the kill-resume probe with the agent/ package in DIR "
                         "(e.g. git archive HEAD agent | tar -x -C DIR), a same-run before/after")
@@ -50,7 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 # --------------------------------------------------------------------------- kill-resume
 def _play_cmd(port: int, out: Path, *extra: str) -> list[str]:
     # the naive strategy: many shots and lost attempts, so every cycle has something to cut
-    return [sys.executable, "-m", "agent.cli", "play", "--port", str(port), "--out", str(out),
+    return [sys.executable, "-m", "cornershot.cli", "play", "--port", str(port), "--out", str(out),
             "--strategy", "naive", "--max-attempts", "3", *extra]
 
 
@@ -133,7 +136,7 @@ def _kill_resume_in(args: argparse.Namespace, out: Path, cwd: str | None) -> dic
     start = time.monotonic()
     with simulator_server(bundled_levels()) as server:
         port = server.address[1]
-        for _ in range(args.cycles):
+        for _ in track(range(args.cycles), desc="kill-resume", unit="cycle"):
             before = len(_lines(out / "shots.jsonl"))
             proc = subprocess.Popen(_play_cmd(port, out), stdout=subprocess.DEVNULL,
                                     stderr=subprocess.DEVNULL, cwd=cwd)

@@ -23,8 +23,9 @@ import argparse
 import json
 import time
 from dataclasses import replace
-from pathlib import Path
 from typing import Any
+
+from game.cli_support import existing_path, shared_path
 
 EMPTY = """<Level width="2"><Camera x="0" y="2" minWidth="20" maxWidth="30">
 <Birds><Bird type="BirdRed"/></Birds><Slingshot x="-8" y="-2.5"><GameObjects>
@@ -32,7 +33,7 @@ EMPTY = """<Level width="2"><Camera x="0" y="2" minWidth="20" maxWidth="30">
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("levels", nargs="*", type=Path,
+    parser.add_argument("levels", nargs="*", type=existing_path, metavar="LEVEL",
                         help="level files or folders (default: bundled + one shared level)")
     parser.add_argument("--angle", type=float, default=30.0, help="launch angle, degrees")
     parser.add_argument("--repeat", type=int, default=3, help="shots per level (best kept)")
@@ -43,14 +44,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _default_levels() -> list:
-    import os
 
     from simulator.levels import bundled_level_paths, load_level
 
     levels = [load_level(p) for p in bundled_level_paths()]
-    shared = Path(os.environ.get("CORNERSHOT_SHARED") or
-                  Path(__file__).resolve().parents[2] / "shared")
-    extra = shared / "levels" / "sb038_given_level-00.xml"
+    extra = shared_path() / "levels" / "sb038_given_level-00.xml"
     if extra.is_file():
         levels.append(load_level(extra))
     return levels

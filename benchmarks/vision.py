@@ -21,7 +21,8 @@ re-implementation of its rules) finds: sling (IoU ≥ 0.8), pig recall (a true p
 its boxes), the bird on the sling; and speed, ms per screenshot for the whole pipeline
 (representation included) and its ratio to decoding the PNG in the same run. Last, the
 official naive agent's decisions (official vision + official planner) on the bundled ordinary
-levels: shots launched and pigs killed in 3 shots per level.
+levels: shots launched and pigs killed in 3 shots per level. Then the trail block
+(``benchmarks/vision_trail.py``; ``--trail-only`` runs just that).
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ import zlib
 from pathlib import Path
 from typing import Any
 
+from game.cli_support import UsageError, shared_path
+
 BIRD_NAMES = {"RedBird": "red", "YellowBird": "yellow", "BlueBird": "blue",
               "BlackBird": "black", "WhiteBird": "white"}
 SIM_BIRD_NAMES = {"BirdRed": "red", "BirdYellow": "yellow", "BirdBlue": "blue",
@@ -42,14 +45,16 @@ SPLITS = ("tuning", "heldout", "crops", "simulator")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    here = Path(__file__).resolve().parent.parent
-    parser.add_argument("--screenshots", default=str(here.parent / "shared" / "screenshots"),
-                        help="folder with truth.json and the PNGs (default ../shared/screenshots)")
+    parser.add_argument("--screenshots", default=str(shared_path() / "screenshots"),
+                        help="folder with truth.json and the PNGs (default "
+                        "$CORNERSHOT_SHARED/screenshots, else ../shared/screenshots)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--no-simulator", action="store_true",
                         help="skip the simulator renders and the naive agent")
     parser.add_argument("--verbose-misses", action="store_true",
                         help="list every screenshot with a miss")
+    parser.add_argument("--trail-only", action="store_true",
+                        help="only the trail block (benchmarks/vision_trail.py)")
 
 
 def split_of(group: str) -> str:
@@ -347,16 +352,25 @@ def run(args: argparse.Namespace) -> int:
     # its argument parser, and the CLI must start fast
     import numpy as np
 
+    from benchmarks.vision_trail import print_report as print_trail
+    from benchmarks.vision_trail import trail_report
     from simulator.levels import bundled_level_paths
     from vision.colours import build_lut
     from vision.pipeline import analyse
 
     folder = Path(args.screenshots)
     if not (folder / "truth.json").is_file():
-        print(f"bench vision: no truth.json in {folder}")
-        return 2
+        raise UsageError(f"--screenshots: no truth.json in {folder}",
+                         "expected the shared screenshots folder; set $CORNERSHOT_SHARED")
     build_lut()  # the table is built once per process; not part of per-screenshot time
     analyse(np.full((480, 840, 3), 200, np.uint8))  # warm-up: imports, first-call costs
+    trail = trail_report(folder, simulator=not args.no_simulator)
+    if args.trail_only:
+        if args.json:
+            print(json.dumps(trail))
+        else:
+            print_trail(trail)
+        return 0
     acc: dict[str, Tally] = {}
     _evaluate(_shared_items(folder), lambda r: split_of(r.get("level_group", "")), acc)
     _evaluate(_crop_items(folder), lambda r: "crops", acc)
@@ -367,9 +381,10 @@ def run(args: argparse.Namespace) -> int:
         naive = naive_agent([p for p in bundled_level_paths() if p.stem.startswith("std_")])
     report: dict[str, Any] = {name: _summary(acc[name]) for name in SPLITS if name in acc}
     if args.json:
-        print(json.dumps({**report, "official_naive_agent": naive}))
+        print(json.dumps({**report, "official_naive_agent": naive, "trail": trail}))
         return 0
     _print(report, naive, args.verbose_misses)
+    print_trail(trail)
     return 0
 
 

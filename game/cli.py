@@ -6,8 +6,8 @@ prints ``{"model": "aibirds2014", "reference_point": [x, y], "scale": s, "shots"
 angles degrees CCW from +x, y up), the low solution first. ``--model sciencebirds`` uses the
 Science Birds model (its reference point is the bird's rest point, not rounded; ``--ppu`` fixes
 its px per world unit). Bad input (a malformed box, a tap percentage outside 0–100) is one line
-on stderr and exit status 2. The launch models are imported inside the handler so that
-``cornershot --help`` starts fast.
+on stderr and exit status 2; a target out of reach (no shot) exit status 1. The launch models
+are imported inside the handler so that ``cornershot --help`` starts fast.
 """
 
 from __future__ import annotations
@@ -15,6 +15,10 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+
+from game.cli_support import LAUNCH_MODELS, UsageError, number_type
+
+positive = number_type(float, lo=0, lo_open=True, what="a number")
 
 
 def _ints(text: str, n: int, what: str) -> tuple[int, ...]:
@@ -25,7 +29,7 @@ def _ints(text: str, n: int, what: str) -> tuple[int, ...]:
         values = ()
     if len(values) != n:
         raise argparse.ArgumentTypeError(
-            f"expected {what} as {n} comma-separated numbers, got {text!r}"
+            f"got {text!r} (expected {what} as {n} comma-separated numbers)"
         )
     return values
 
@@ -33,7 +37,7 @@ def _ints(text: str, n: int, what: str) -> tuple[int, ...]:
 def _sling(text: str) -> tuple[int, ...]:
     values = _ints(text, 4, "X,Y,W,H")
     if values[2] <= 0 or values[3] <= 0:
-        raise argparse.ArgumentTypeError(f"expected a sling box with W, H > 0, got {text!r}")
+        raise argparse.ArgumentTypeError(f"got {text!r} (expected a sling box with W, H > 0)")
     return values
 
 
@@ -46,19 +50,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "trajectory",
         help="release points and tap times of a launch model for a target",
-        description="Solve a game's launch model for a target pixel: low and high shots.",
+        description="Solve a game's launch model for a target pixel: low and high shots "
+        "(exit 1 when the target is out of reach).",
     )
     p.add_argument("--sling", type=_sling, required=True, metavar="X,Y,W,H",
                    help="slingshot bounding box, screen px (y down)")
     p.add_argument("--target", type=_target, required=True, metavar="X,Y",
                    help="target point, screen px (y down)")
-    p.add_argument("--model", choices=("aibirds2014", "sciencebirds"), default="aibirds2014",
+    p.add_argument("--model", choices=LAUNCH_MODELS, default="aibirds2014",
                    help="launch model: the 2014 Chrome game (default) or Science Birds")
     p.add_argument("--tap-percent", type=float, default=0.0, metavar="P",
-                   help="tap at P %% of the way from the sling to the target (0-100, 0 = no tap)")
-    p.add_argument("--scale-factor", type=float, default=None, metavar="F",
+                   help="tap at P %% of the way from the sling to the target (0-100, 0 = no "
+                   "tap; default 0)")
+    p.add_argument("--scale-factor", type=positive, default=None, metavar="F",
                    help="aibirds2014: speed scale factor (default 1.005)")
-    p.add_argument("--ppu", type=float, default=None, metavar="PX",
+    p.add_argument("--ppu", type=positive, default=None, metavar="PX",
                    help="sciencebirds: px per world unit (default: from the sling box)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_run)
@@ -113,15 +119,14 @@ def _run(args: argparse.Namespace) -> int:
         report = trajectory_report(args.sling, args.target, args.tap_percent, args.scale_factor,
                                    args.model, args.ppu)
     except LaunchError as exc:
-        print(f"cornershot trajectory: {exc}", file=sys.stderr)
-        return 2
+        raise UsageError(str(exc)) from None
     if args.json:
         print(json.dumps(report))
-        return 0
+        return 0 if report["shots"] else 1
     rx, ry = report["reference_point"]
     print(f"{report['model']}: reference point ({rx}, {ry}), scale {report['scale']} px")
     if not report["shots"]:
-        print("target out of reach")
+        print("target out of reach", file=sys.stderr)
         return 1
     for shot in report["shots"]:
         print(f"{shot['label']:>4}: launch {shot['launch_angle_deg']:.2f} deg, release "

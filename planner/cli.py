@@ -13,14 +13,28 @@ import json
 import sys
 
 from game.cells import Cell
+from game.cli_support import (
+    UsageError,
+    add_alias,
+    count_or_zero,
+    input_file,
+    number_type,
+    output_file,
+)
 from planner.defaults import CORE_DEG, MAX_EXPANSIONS, SPEED_REF
+
+positive = number_type(float, lo=0, lo_open=True, what="a number")
+share = number_type(float, lo=0, hi=1, what="a share")
+edge_px = number_type(int, lo=1, hi=64, what="an edge length in px")
+non_negative = number_type(float, lo=0, what="a number")
 
 
 def _point(text: str) -> tuple[float, float]:
     try:
         x, y = (float(v) for v in text.split(","))
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"expected X,Y (image pixels), got {text!r}") from exc
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"got {text!r} (expected X,Y in image pixels)"
+                                         ) from None
     return (x, y)
 
 
@@ -35,59 +49,46 @@ def register_plan(subparsers: argparse._SubParsersAction) -> None:
         help="rebound planner: launch-angle intervals that hit a target (Behind The Corner)",
         description="Find the launch-angle intervals (deg CCW from +x, y up) from ORIGIN that "
                     "hit TARGET in a representation PNG (type/normal encoding), possibly "
-                    "after rebounds.",
+                    "after rebounds. The defaults are the model cornershot bench btc scores.",
     )
     p.add_argument("representation", metavar="REPR.png", help="representation image")
     p.add_argument("--origin", type=_point, required=True, metavar="X,Y",
                    help="launch point, image px (y down)")
     p.add_argument("--target", type=_point, required=True, metavar="X,Y",
                    help="target point, image px (y down)")
-    p.add_argument("--velocity", type=float, required=True,
+    p.add_argument("--velocity", type=positive, required=True, metavar="V",
                    help="launch speed, px per time unit (with --speed-ref: the speed of that "
                         "table speed)")
-    p.add_argument("--gravity", type=float, default=9.81,
+    p.add_argument("--gravity", type=positive, default=9.81, metavar="G",
                    help="gravity, in the velocity's units (only velocity²/gravity matters; "
                         "default %(default)s)")
-    p.add_argument("--restitution", type=float, default=0.4,
-                   help="share of the normal speed a bounce keeps (default %(default)s)")
-    p.add_argument("--friction", type=float, default=0.4,
+    p.add_argument("--restitution", type=share, default=0.4, metavar="E",
+                   help="share of the normal speed a bounce keeps, 0-1 (default %(default)s)")
+    p.add_argument("--friction", type=share, default=0.4, metavar="MU",
                    help="share of the tangential speed a bounce keeps, the Coulomb μ of a "
-                        "slide (default %(default)s)")
-    p.add_argument("--edge", type=int, default=8,
-                   help="zone edge length in px (default %(default)s)")
-    p.add_argument("--max-expansions", type=int, default=MAX_EXPANSIONS,
+                        "slide, 0-1 (default %(default)s)")
+    p.add_argument("--edge", type=edge_px, default=8, metavar="PX",
+                   help="zone edge length in px, 1-64 (default %(default)s)")
+    p.add_argument("--max-expansions", type=count_or_zero, default=MAX_EXPANSIONS, metavar="N",
                    help="work bound: states the search expands at most (default "
                         "%(default)s)")
-    p.add_argument("--target-type", type=int, default=int(Cell.PIG),
+    p.add_argument("--target-type", type=int, default=int(Cell.PIG), metavar="ID",
                    help=f"cell type id of the target ({int(Cell.PIG)} pig, {int(Cell.TNT)} TNT; "
                         "default %(default)s)")
     p.add_argument("--no-refine", action="store_true",
                    help="qualitative search only (no numeric refinement)")
-    p.add_argument("--speed-ref", type=float, default=SPEED_REF, metavar="V",
+    p.add_argument("--speed-ref", type=non_negative, default=SPEED_REF, metavar="V",
                    help="refinement: the launch speed follows the AIBirds table, VELOCITY being "
                         "that of table speed V; 0 = every angle at VELOCITY, the paper's model "
                         "(default %(default)s)")
-    p.add_argument("--core", type=float, default=CORE_DEG, metavar="DEG",
+    p.add_argument("--core", type=non_negative, default=CORE_DEG, metavar="DEG",
                    help="refinement: keep angles whose ±DEG neighbours hit too (default "
                         "%(default)s)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--overlay", metavar="OUT.png", help="draw zones, paths and intervals")
+    p.add_argument("-o", "--output", metavar="FILE",
+                   help="draw zones, paths and intervals into this PNG")
+    add_alias(p, "--overlay", "--output")
     p.set_defaults(func=_plan)
-
-
-def _flag_errors(args: argparse.Namespace) -> list[str]:
-    """What is wrong with the numeric flags, named as the user typed them."""
-    errors = []
-    if not 1 <= args.edge <= 64:
-        errors.append(f"--edge must be 1..64 px, got {args.edge}")
-    if args.max_expansions < 0:
-        errors.append(f"--max-expansions must be >= 0, got {args.max_expansions}")
-    if args.speed_ref is not None and args.speed_ref < 0:
-        errors.append(f"--speed-ref must be a table speed > 0, or 0 for a constant speed, got "
-                      f"{args.speed_ref}")
-    if args.core < 0:
-        errors.append(f"--core must be >= 0 degrees, got {args.core}")
-    return errors
 
 
 def _plan(args: argparse.Namespace) -> int:
@@ -96,10 +97,8 @@ def _plan(args: argparse.Namespace) -> int:
     from planner.rebound import PlanError, SearchParams, plan_rebounds
     from planner.zones import RepresentationError, load_representation
 
-    errors = _flag_errors(args)
-    if errors:
-        print(f"cornershot plan: {errors[0]}", file=sys.stderr)
-        return 2
+    input_file(args.representation, "REPR.png")
+    overlay = output_file(args.output, "-o") if args.output else None
     try:
         rep = load_representation(args.representation)
         params = SearchParams(speed_ref=args.speed_ref or None, core_deg=args.core)
@@ -108,8 +107,7 @@ def _plan(args: argparse.Namespace) -> int:
                             max_expansions=args.max_expansions, target_type=args.target_type,
                             refine=not args.no_refine, params=params)
     except (RepresentationError, PlanError, ValueError) as exc:
-        print(f"cornershot plan: {exc}", file=sys.stderr)
-        return 2
+        raise UsageError(str(exc)) from None
     if args.json:
         print(json.dumps(res.to_json()))
     else:
@@ -121,7 +119,7 @@ def _plan(args: argparse.Namespace) -> int:
                   f"{s.expansions} expansions, turns {pts or '-'}")
         print(f"expansions: {res.expansions} (stopped: {res.stop})  refined angles: "
               f"{res.refine_angles}  seconds: {res.seconds:.3f}")
-    if args.overlay:
+    if overlay is not None:
         from PIL import Image  # drawing only when asked for (see above)
 
         from planner.overlay_draw import draw_plan
@@ -130,9 +128,9 @@ def _plan(args: argparse.Namespace) -> int:
                         gravity=args.gravity, restitution=args.restitution,
                         friction=args.friction, params=params)
         try:
-            Image.fromarray(img).save(args.overlay)
+            Image.fromarray(img).save(overlay)
         except (OSError, ValueError) as exc:
-            print(f"cornershot plan: cannot write the overlay {args.overlay} ({exc})",
-                  file=sys.stderr)
-            return 2
+            raise UsageError(f"-o: cannot write {overlay}: {exc}",
+                             "expected a writable .png file") from None
+    sys.stdout.flush()
     return 0

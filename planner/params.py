@@ -7,9 +7,47 @@ same intervals from the API, the command and the bench. Lengths in image px, ang
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from planner.defaults import BIRD_RADIUS_PX, CORE_DEG, MAX_ANGLES, SPEED_REF
+
+
+@dataclass(frozen=True)
+class SpeedProfile:
+    """A launch speed that varies smoothly with the flight direction at the origin (a game whose
+    birds do not all pass the planner's origin at one speed, e.g. Science Birds seen from its
+    rest point): at direction ``angles_deg[i]`` (degrees CCW from +x, y up, ascending) the bird
+    flies at ``factors[i]`` × the planner's ``velocity``; linear in between, constant beyond
+    the ends. Factors are rounded to ``resolution`` (so that nearly equal speeds fly in one
+    numeric fan; 1e-3 moves a 600 px range by about 1 px).
+
+    >>> SpeedProfile((0.0, 10.0), (1.0, 0.9)).at([5.0, 20.0]).tolist()
+    [0.95, 0.9]
+    """
+
+    angles_deg: tuple[float, ...]
+    factors: tuple[float, ...]
+    resolution: float = 1e-3
+
+    def __post_init__(self) -> None:
+        a, f = self.angles_deg, self.factors
+        if len(a) < 2 or len(a) != len(f):
+            raise ValueError(f"SpeedProfile: expected >= 2 angles and as many factors, got "
+                             f"{len(a)} and {len(f)}")
+        if any(b <= c for c, b in zip(a, a[1:])):
+            raise ValueError("SpeedProfile: expected strictly ascending angles")
+        if not all(math.isfinite(v) and v > 0 for v in f) or not self.resolution > 0:
+            raise ValueError(f"SpeedProfile: expected factors > 0 and a resolution > 0, got "
+                             f"{min(f)} and {self.resolution}")
+
+    def at(self, angles_deg: np.ndarray | list[float]) -> np.ndarray:
+        """The rounded factors at ``angles_deg`` (an array of the same shape)."""
+        x = np.asarray(angles_deg, dtype=np.float64)
+        raw = np.interp(x, np.asarray(self.angles_deg), np.asarray(self.factors))
+        return np.round(np.round(raw / self.resolution) * self.resolution, 12)
 
 
 @dataclass(frozen=True)
@@ -45,8 +83,9 @@ class SearchParams:
     bird_radius: float = BIRD_RADIUS_PX  # px, the bird disc (obstacles but the ground dilated)
     core_deg: float = CORE_DEG  # keep angles whose ±core_deg neighbours also hit
     # A number: the AIBirds launch-speed table applies, `velocity` being the speed of table
-    # speed `speed_ref`; None: every angle flies at `velocity` (the paper's constant speed)
-    speed_ref: float | None = SPEED_REF
+    # speed `speed_ref`; a SpeedProfile: the speed of each direction (another game's launch);
+    # None: every angle flies at `velocity` (the paper's constant speed)
+    speed_ref: float | SpeedProfile | None = SPEED_REF
     max_refine_angles: int = MAX_ANGLES  # launch angles the refinement flies at most
 
     def __post_init__(self) -> None:
@@ -58,7 +97,7 @@ class SearchParams:
         if not (self.bird_radius >= 0 and self.core_deg >= 0):
             raise ValueError(f"bird_radius and core_deg must be non-negative, got "
                              f"{self.bird_radius} and {self.core_deg}")
-        if self.speed_ref is not None and not self.speed_ref > 0:
+        if isinstance(self.speed_ref, (int, float)) and not self.speed_ref > 0:
             raise ValueError(f"speed_ref must be a positive table speed or None (constant "
                              f"speed), got {self.speed_ref}")
         if self.max_refine_angles < 1:

@@ -25,6 +25,7 @@ import numpy as np
 from game.launch.aibirds2014 import actual_to_launch, launch_speed
 from planner.defaults import CORE_DEG, MAX_ANGLES, SPEED_REF
 from planner.flight import PixelScene, dilate_disc, fly_fan
+from planner.params import SpeedProfile
 
 #: how far around a qualitative interval the fan is flown, and how far it grows per round (deg)
 MARGIN_DEG = 2.0
@@ -101,11 +102,13 @@ def runs_to_intervals(angles: np.ndarray, hit: np.ndarray, step: float,
     return [(round(a, 6), round(b, 6)) for a, b in out]
 
 
-def speed_factors(angles_deg: np.ndarray, speed_ref: float | None) -> np.ndarray:
+def speed_factors(angles_deg: np.ndarray, speed_ref: float | SpeedProfile | None
+                  ) -> np.ndarray:
     """Per-angle launch-speed multipliers, shape like ``angles_deg`` (float64).
 
     ``speed_ref=None``: every angle flies at the given velocity (the paper's model, 1.0).
-    Otherwise the AIBirds launch-speed table of ``game.launch.aibirds2014`` applies: a flight
+    A :class:`planner.params.SpeedProfile`: its (rounded) factor at each angle. A number:
+    the AIBirds launch-speed table of ``game.launch.aibirds2014`` applies: a flight
     whose *actual* angle is θ (degrees CCW from +x, y up) is launched at the drag angle
     ``actual_to_launch(θ)`` with table speed V(θ), and the given velocity is the speed of a
     launch whose table speed is ``speed_ref`` — so the multiplier is V(θ) / speed_ref.
@@ -118,6 +121,8 @@ def speed_factors(angles_deg: np.ndarray, speed_ref: float | None) -> np.ndarray
     angles = np.asarray(angles_deg, dtype=np.float64)
     if speed_ref is None:
         return np.ones_like(angles)
+    if isinstance(speed_ref, SpeedProfile):
+        return speed_ref.at(angles)
     flat = [launch_speed(actual_to_launch(np.deg2rad(a)), 1.0) / speed_ref
             for a in angles.ravel().tolist()]
     return np.asarray(flat, dtype=np.float64).reshape(angles.shape)
@@ -125,10 +130,11 @@ def speed_factors(angles_deg: np.ndarray, speed_ref: float | None) -> np.ndarray
 
 def fly_fan_profiled(scene: PixelScene, origin: tuple[float, float], angles_deg: np.ndarray,
                      velocity: float, gravity: float, restitution: float, friction: float,
-                     mask: np.ndarray, *, speed_ref: float | None) -> np.ndarray:
+                     mask: np.ndarray, *, speed_ref: float | SpeedProfile | None
+                     ) -> np.ndarray:
     """Hit flags (bool, one per angle) of :func:`planner.flight.fly_fan`, each angle flown at
-    ``velocity · speed_factors(angle, speed_ref)`` — one fan per speed band, since the table
-    speed is piecewise constant."""
+    ``velocity · speed_factors(angle, speed_ref)`` — one fan per speed band (the table speed
+    is piecewise constant, a profile's is rounded)."""
     angles = np.asarray(angles_deg, dtype=np.float64).ravel()
     factors = np.round(speed_factors(angles, speed_ref), 6)
     hit = np.zeros(angles.size, bool)
@@ -170,7 +176,7 @@ def refine_intervals(
     deadline: float | None = None,
     scene: PixelScene | None = None,
     core_deg: float = CORE_DEG,
-    speed_ref: float | None = SPEED_REF,
+    speed_ref: float | SpeedProfile | None = SPEED_REF,
 ) -> Refinement:
     """Launch intervals inside (widened) ``candidates`` whose numeric flight hits the target.
 

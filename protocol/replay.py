@@ -5,9 +5,11 @@ n-th (0 = the current one); the state is always PLAYING; every shot is accepted 
 appended as one JSON line to the shot log; all scores are zero. Images are served as they are,
 converted to RGB (screen pixels, (H, W, 3) uint8).
 
-The shot log is ``<DIR>.shots.jsonl`` beside the folder (in DIR's parent, so the folder of
-screenshots stays untouched), or the path given. When it cannot be written (a read-only
-folder) shots are logged through :mod:`logging` instead, with one warning. A line::
+The shot log is ``<DIR name>.shots.jsonl`` in the working directory (or in the folder given
+as ``out``), or the path given: never inside DIR nor beside it, so the folder of screenshots
+and its parent stay untouched (they may be read-only shared data). A shot log inside DIR is
+refused. When the log cannot be written (a read-only place) shots are logged through
+:mod:`logging` instead, with one warning. A line::
 
     {"time": 1765634400.5, "level": 2, "screenshot": "b.png", "fx": 188, "fy": 273,
      "dx": -725, "dy": 83, "t1": 0, "t2": 787, "fast": false, "release": [-537, 356]}
@@ -36,18 +38,21 @@ log = logging.getLogger(__name__)
 _LOG_LOCK = threading.Lock()
 
 
-def default_shot_log(directory: str | Path) -> Path:
-    """``<DIR>.shots.jsonl`` in DIR's parent.
+def default_shot_log(directory: str | Path, out: str | Path | None = None) -> Path:
+    """``<DIR name>.shots.jsonl`` in ``out`` (default: the working directory).
 
-    >>> default_shot_log("/data/run1").as_posix()
-    '/data/run1.shots.jsonl'
+    >>> default_shot_log("/data/run1", "/tmp").as_posix()
+    '/tmp/run1.shots.jsonl'
+    >>> default_shot_log("/data/run1").name
+    'run1.shots.jsonl'
     """
-    d = Path(directory)
-    return d.parent / f"{d.name}.shots.jsonl"
+    d = Path(directory).resolve()
+    return Path(out if out is not None else Path.cwd()) / f"{d.name}.shots.jsonl"
 
 
 class ReplayBackend(GameBackend):
-    """The PNGs in ``directory`` as levels 1..N; shots logged to ``shot_log`` (see module)."""
+    """The PNGs in ``directory`` as levels 1..N; shots logged to ``shot_log`` (default
+    :func:`default_shot_log`; see the module)."""
 
     def __init__(self, directory: str | Path, shot_log: str | Path | None = None) -> None:
         self.directory = Path(directory)
@@ -60,6 +65,10 @@ class ReplayBackend(GameBackend):
                 f"replay folder {str(self.directory)!r}: expected PNG files, found none"
             )
         self.shot_log = Path(shot_log) if shot_log is not None else default_shot_log(directory)
+        if self.shot_log.resolve().is_relative_to(self.directory.resolve()):
+            raise ValueError(f"shot log {str(self.shot_log)!r}: expected a file outside the "
+                             f"replay folder {str(self.directory)!r} (its input is never "
+                             "written to)")
         self.level = 1
         self._image: np.ndarray | None = None
         self._log_broken = False

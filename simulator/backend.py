@@ -1,6 +1,6 @@
 """The simulated game behind the AIBirds protocol: a :class:`protocol.backend.GameBackend`.
 
-``SimulatorBackend(levels, width=840, height=480, launch_model="aibirds2014")`` plays a list of
+``SimulatorBackend(levels, width=840, height=480, launch_model=None)`` plays a list of
 :class:`simulator.levels.Level` in :class:`simulator.world.World` physics, shows
 :func:`simulator.render.render` screenshots (fully zoomed out) and answers every original
 AIBirds message and the Science Birds ones (2 speed, 15, 53, 61–65 with the GeoJSON ground
@@ -199,7 +199,9 @@ class SimulatorBackend(GameBackend):
         launch = plan_launch(shot, self.sling_box(), self.camera(), self.launch_model,
                              self.level.slingshot)
         if launch is None:
-            log.info("shot %s: the drag does not start on the bird; nothing launched", shot)
+            rx, ry = reference_point(self.sling_box())
+            log.warning("shot not taken, nothing launched: %s (the bird rests at (%.0f, %.0f): "
+                        "a drag starts within 40 px of it and has a length)", shot, rx, ry)
             return True
         self._launch(launch)
         self._shots += 1

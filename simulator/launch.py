@@ -21,7 +21,7 @@ of the sling's reference point — else nothing is launched (the game answers 1 
 the Science Birds 4-int form gives no focus point (the game supplies the bird's own). The tap
 fires ``t2`` ms after the release on the simulated clock; ``t1`` ms pass before the release.
 
-:data:`DEFAULT_LAUNCH_MODEL` is the simulator's default model.
+:data:`DEFAULT_LAUNCH_MODEL` is the simulator's default model: ``sciencebirds``.
 """
 
 from __future__ import annotations
@@ -37,9 +37,10 @@ from game.launch.base import LaunchError, LaunchModel
 from game.launch.sciencebirds import ScienceBirds, launch_state
 from protocol.backend import Shot
 
-#: The launch model the simulator flies birds with unless told otherwise. Kept at the 2014
-#: model while the agent aims with it; flip to "sciencebirds" once the agent picks its model.
-DEFAULT_LAUNCH_MODEL = "aibirds2014"
+#: The launch model the simulator flies birds with unless told otherwise: Science Birds', the
+#: game the simulator is (issue 11); "aibirds2014" (``--launch-model aibirds2014``) flies the
+#: 2014 Chrome game's model instead.
+DEFAULT_LAUNCH_MODEL = "sciencebirds"
 #: The drag must start this close (px) to the sling's reference point.
 FOCUS_TOLERANCE_PX = 40.0
 #: A full stretch of the 2014 model, in units of the scene scale s (its stretch term).

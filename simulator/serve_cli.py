@@ -18,110 +18,99 @@ The command lives in the simulator layer because it joins the two: the protocol'
 from __future__ import annotations
 
 import argparse
-import logging
-import sys
 from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING
 
-from game.launch import MODEL_NAMES
-from protocol.backend import GameBackend
+from game.cli_support import (
+    LAUNCH_MODELS,
+    UsageError,
+    count,
+    inside,
+    number_type,
+    output_dir,
+    output_file,
+    port,
+    screen_size,
+    seconds_or_zero,
+    show_info,
+)
+from game.cli_support import seed as seed_type
 
-Factory = Callable[[], GameBackend]
+if TYPE_CHECKING:  # the handler imports the protocol and the simulator (start-up time)
+    from protocol.backend import GameBackend
 
-#: Screenshot sides the simulator serves (the games use 840×480 and 640×480).
-MIN_SIDE, MAX_SIDE = 16, 4096
+Factory = Callable[[], "GameBackend"]
+
+round_id = number_type(int, lo=1, hi=254, what="a round number")
+minutes = number_type(float, lo=0, lo_open=True, what="minutes")
+perturb_share = number_type(float, lo=0, hi=0.5, what="a share")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "serve", help="serve the AIBirds protocol (the simulator or replayed screenshots)",
         description="Serve the AIBirds agent protocol on HOST:PORT until interrupted (or until "
-        "the time limit + 3 minutes). Every connection gets its own game.",
+        "the time limit + 3 minutes). Every connection gets its own game. With --replay the "
+        "shots are logged to <DIR name>.shots.jsonl in --out (default: the working "
+        "directory), never into DIR.",
     )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=2004, help="TCP port (default 2004; 0 = any)")
+    p.add_argument("--port", type=port, default=2004,
+                   help="TCP port (default 2004; 0 = any free port)")
     src = p.add_mutually_exclusive_group()
     src.add_argument("--replay", metavar="DIR",
                      help="serve the PNG screenshots in DIR (sorted by name) as levels 1..N")
     src.add_argument("--levels", nargs="*", metavar="PATH", default=None,
                      help="Science Birds level XML files or folders, played by the simulator "
                           "(default, also with neither option: the bundled levels)")
-    p.add_argument("--time-limit", type=float, metavar="MIN", default=None,
+    p.add_argument("--time-limit", type=minutes, metavar="MIN", default=None,
                    help="round time limit in minutes: then termination replies (0xFF), "
-                        "clients dropped 3 minutes later")
-    p.add_argument("--round", type=int, default=1, metavar="N",
-                   help="round number sent in the configure reply (default 1)")
+                        "clients dropped 3 minutes later (default: none)")
+    p.add_argument("--round", type=round_id, default=1, metavar="N",
+                   help="round number sent in the configure reply, 1-254 (default 1)")
     p.add_argument("--dialect", choices=("aibirds", "sciencebirds"), default="aibirds",
                    help="wire dialect (default aibirds)")
-    p.add_argument("--size", default=None, metavar="WxH",
+    p.add_argument("--size", type=screen_size, default=None, metavar="WxH",
                    help="simulator screenshot size (default 840x480; Phy-Q and SAIL-ON: 640x480)")
-    p.add_argument("--launch-model", choices=MODEL_NAMES, default=None,
+    p.add_argument("--launch-model", choices=LAUNCH_MODELS, default=None,
                    help="how the simulator launches birds (default: the simulator's)")
     p.add_argument("--labels", choices=("dev", "plain"), default=None,
                    help="ground-truth labels: 'dev' as Science Birds' --dev mode writes them "
                         "(pig_basic_small_1, wood_rect_fat_1, TNT…; the default in the "
                         "sciencebirds dialect) or 'plain' (Object, Platform; aibirds default)")
-    p.add_argument("--perturb", type=float, default=0.0, metavar="P",
+    p.add_argument("--perturb", type=perturb_share, default=0.0, metavar="P",
                    help="each level's physics off by up to ±P (0-0.5): launch speed, gravity, "
                         "friction, restitution, density, damage, drawn per level from --seed "
                         "and never told to the client (default 0)")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of --perturb")
-    p.add_argument("--max-clients", type=int, default=64, metavar="N",
+    p.add_argument("--seed", type=seed_type, default=0, metavar="N",
+                   help="seed of --perturb, said in the start line (default 0)")
+    p.add_argument("--max-clients", type=count, default=64, metavar="N",
                    help="connections served at once; more are closed at once (default 64)")
-    p.add_argument("--idle-timeout", type=float, default=900.0, metavar="S",
+    p.add_argument("--idle-timeout", type=seconds_or_zero, default=900.0, metavar="S",
                    help="close a connection silent for S seconds between requests "
                         "(default 900; 0 = never)")
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="with --replay: the folder for the shot log <DIR name>.shots.jsonl "
+                        "(default: the working directory)")
     p.add_argument("--shot-log", metavar="FILE", default=None,
-                   help="with --replay: where shots are logged as JSON lines "
-                        "(default DIR.shots.jsonl beside DIR)")
+                   help="with --replay: the shot log's exact path (instead of --out)")
     p.set_defaults(func=serve)
 
 
-def _fail(message: str) -> int:
-    print(f"cornershot serve: {message}", file=sys.stderr)
-    return 2
-
-
-def parse_size(text: str) -> tuple[int, int]:
-    """``"640x480"`` → ``(640, 480)``; ``ValueError`` saying what was expected.
-
-    >>> parse_size("640x480"), parse_size("840×480")
-    ((640, 480), (840, 480))
-    """
-    parts = text.lower().replace("×", "x").split("x")
-    try:
-        w, h = (int(v) for v in parts)
-    except ValueError:
-        raise ValueError(f"--size: expected WxH such as 640x480, got {text!r}") from None
-    if not (MIN_SIDE <= w <= MAX_SIDE and MIN_SIDE <= h <= MAX_SIDE):
-        raise ValueError(f"--size: expected sides {MIN_SIDE}-{MAX_SIDE} px, got {w}x{h}")
-    return w, h
-
-
 def _check(args: argparse.Namespace) -> str | None:
-    """The first bad option, as a message; None when all are usable."""
-    if not 0 <= args.port <= 65535:
-        return f"--port: expected a TCP port 0-65535 (0 = any free port), got {args.port}"
-    if args.max_clients < 1:
-        return f"--max-clients: expected at least 1, got {args.max_clients}"
-    if not args.idle_timeout >= 0:
-        return f"--idle-timeout: expected seconds >= 0 (0 = never), got {args.idle_timeout}"
-    if args.time_limit is not None and not args.time_limit > 0:
-        return f"--time-limit: expected minutes > 0, got {args.time_limit}"
-    if not 1 <= args.round <= 254:
-        return f"--round: expected 1-254, got {args.round}"
-    if not 0.0 <= args.perturb <= 0.5:
-        return f"--perturb: expected 0-0.5, got {args.perturb}"
-    if args.replay is not None:
-        if args.perturb:
-            return "--perturb applies to the simulator, not to --replay"
-        for name in ("size", "launch_model", "labels"):
+    """The first bad combination of options, as a message; None when all are usable (each
+    value alone was checked by the parser)."""
+    if args.replay is None:
+        for name in ("out", "shot_log"):
             if getattr(args, name) is not None:
-                return f"--{name.replace('_', '-')} applies to the simulator, not to --replay"
-    elif args.size is not None:
-        try:
-            parse_size(args.size)
-        except ValueError as exc:
-            return str(exc)
+                return f"--{name.replace('_', '-')} applies to --replay, not to the simulator"
+        return None
+    if args.perturb:
+        return "--perturb applies to the simulator, not to --replay"
+    for name in ("size", "launch_model", "labels"):
+        if getattr(args, name) is not None:
+            return f"--{name.replace('_', '-')} applies to the simulator, not to --replay"
     return None
 
 
@@ -132,24 +121,21 @@ def serve(args: argparse.Namespace) -> int:
 
     problem = _check(args)
     if problem:
-        return _fail(problem)
-    built = _replay_factory(args) if args.replay is not None else _simulator_factory(args)
-    if isinstance(built, int):
-        return built
-    factory, what = built
+        raise UsageError(problem)
+    factory, what = (_replay_factory(args) if args.replay is not None
+                     else _simulator_factory(args))
     try:
         server = GameServer(factory, host=args.host, port=args.port,
                             time_limit_min=args.time_limit, round_id=args.round,
                             dialect=args.dialect, max_clients=args.max_clients,
                             idle_timeout=args.idle_timeout or None)
     except ValueError as exc:
-        return _fail(str(exc))
+        raise UsageError(str(exc)) from None
     except OSError as exc:
-        return _fail(f"cannot serve on {args.host}:{args.port}: {exc.strerror or exc}")
+        raise UsageError(f"cannot serve on {args.host}:{args.port}: {exc.strerror or exc}",
+                         "expected a free port and an address of this machine") from None
     host, port = server.address
-    logging.getLogger("protocol.server").setLevel(
-        min(logging.INFO, logging.getLogger().getEffectiveLevel())
-    )
+    show_info("protocol.server")  # connections come and go on stderr, also without -v
     print(f"cornershot serve: {what} on {host}:{port} ({args.dialect}); Ctrl-C stops",
           flush=True)
     try:
@@ -161,21 +147,40 @@ def serve(args: argparse.Namespace) -> int:
     return 0
 
 
-def _replay_factory(args: argparse.Namespace) -> tuple[Factory, str] | int:
+def _shot_log(args: argparse.Namespace) -> Path:
+    """Where ``--replay`` logs its shots: ``--shot-log``, else ``--out``/the working
+    directory; never inside the replayed folder."""
+    from protocol.replay import default_shot_log
+
+    if args.shot_log is not None:
+        log_path = Path(args.shot_log)
+    else:
+        log_path = default_shot_log(args.replay, args.out if args.out is not None else Path.cwd())
+    if inside(log_path, args.replay):
+        raise UsageError(f"the shot log {log_path} would be inside the replayed folder "
+                         f"{args.replay}", "expected --out or --shot-log outside DIR: serve "
+                         "never writes into its input")
+    if args.shot_log is None and args.out is not None:
+        output_dir(args.out, "--out")
+    return output_file(log_path, "--shot-log" if args.shot_log else "--out")
+
+
+def _replay_factory(args: argparse.Namespace) -> tuple[Factory, str]:
     from protocol.replay import ReplayBackend
 
+    log_path = _shot_log(args)
     try:
-        ReplayBackend(args.replay, args.shot_log)  # fail now, not per connection
+        ReplayBackend(args.replay, log_path)  # fail now, not per connection
     except ValueError as exc:
-        return _fail(str(exc))
+        raise UsageError(str(exc)) from None
 
     def factory() -> ReplayBackend:
-        return ReplayBackend(args.replay, args.shot_log)
+        return ReplayBackend(args.replay, log_path)
 
-    return factory, f"replaying {args.replay}"
+    return factory, f"replaying {args.replay}, shots logged to {log_path}"
 
 
-def _simulator_factory(args: argparse.Namespace) -> tuple[Factory, str] | int:
+def _simulator_factory(args: argparse.Namespace) -> tuple[Factory, str]:
     from simulator.backend import SimulatorBackend
     from simulator.groundtruth import Labels
     from simulator.levels import bundled_level_paths, load_levels
@@ -184,10 +189,11 @@ def _simulator_factory(args: argparse.Namespace) -> tuple[Factory, str] | int:
     try:
         levels = load_levels(paths)
     except (ValueError, OSError) as exc:  # LevelError is a ValueError
-        return _fail(f"cannot load levels: {exc}")
+        raise UsageError(f"cannot load levels: {exc}") from None
     if not levels:
-        return _fail(f"no levels found in {' '.join(map(str, paths))}")
-    width, height = parse_size(args.size) if args.size else (840, 480)
+        raise UsageError(f"no levels found in {' '.join(map(str, paths))}",
+                         "expected Science Birds level .xml files or folders of them")
+    width, height = args.size or (840, 480)
     labels: Labels = "dev" if args.dialect == "sciencebirds" else "plain"
     if args.labels is not None:
         labels = "dev" if args.labels == "dev" else "plain"

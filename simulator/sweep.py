@@ -22,7 +22,7 @@ pig: a behind-the-corner level must have kills and no direct ones.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -115,16 +115,22 @@ def merge_ranges(angles: Iterable[float], step: float) -> list[tuple[float, floa
 
 def sweep(level: Level, lo: float, hi: float, step: float = 0.1,
           bird: str | None = "BirdRed", model: str | LaunchModel | None = None,
-          width: int = 840, height: int = 480) -> dict:
+          width: int = 840, height: int = 480,
+          on_shot: Callable[[AngleResult], None] | None = None) -> dict:
     """Shoot every angle lo, lo+step, … hi; ``bird`` replaces the level's birds (None keeps
-    them). Returns {"won": ranges, "direct": ranges, "shots": n, "results": [AngleResult]}."""
+    them); ``on_shot`` is called after each shot (a progress bar). Returns {"won": ranges,
+    "direct": ranges, "shots": n, "results": [AngleResult]}."""
     if step <= 0 or hi < lo:
         raise ValueError(f"expected lo <= hi and step > 0, got {lo}, {hi}, {step}")
     if bird is not None:
         level = replace(level, birds=(bird,) * len(level.birds))
     n = int(round((hi - lo) / step)) + 1
-    results = [shoot_angle(level, round(lo + i * step, 6), width=width, height=height,
-                           model=model) for i in range(n)]
+    results = []
+    for i in range(n):
+        results.append(shoot_angle(level, round(lo + i * step, 6), width=width, height=height,
+                                   model=model))
+        if on_shot is not None:
+            on_shot(results[-1])
     return {
         "won": merge_ranges([r.angle for r in results if r.won], step),
         "direct": merge_ranges([r.angle for r in results if r.direct], step),

@@ -15,6 +15,7 @@ import random
 from dataclasses import replace
 
 from game.launch.aibirds2014 import release_point
+from game.launch.base import LaunchModel
 from game.plan import ShotPlan
 from game.scene import Scene
 from strategy.ladder import NoShotError, choose_shot
@@ -46,11 +47,12 @@ def default_plan(scene: Scene, reason: str, angle_deg: float = DEFAULT_ANGLE_DEG
                                  method="default", reason=f"fallback: {reason}")
 
 
-def fallback_plan(scene: Scene, why: str) -> ShotPlan:
-    """The official naive shot (its random choices seeded, so the fallback is reproducible),
-    its reason prefixed ``fallback: why``; the :func:`default_plan` if that fails too."""
+def fallback_plan(scene: Scene, why: str, model: LaunchModel | None = None) -> ShotPlan:
+    """The official naive shot of the game of ``model`` (default the 2014 one; its random
+    choices seeded, so the fallback is reproducible), its reason prefixed ``fallback: why``;
+    the :func:`default_plan` if that fails too."""
     try:
-        plan = choose_shot(scene, strategy="naive", rng=random.Random(0))
+        plan = choose_shot(scene, strategy="naive", rng=random.Random(0), model=model)
     except Exception as exc:  # the fallback's own fallback: the 45° lob
         log.warning("naive shot failed too (%s: %s); using the default 45° shot",
                     type(exc).__name__, exc)

@@ -26,7 +26,8 @@ from __future__ import annotations
 import random
 import time
 
-from game.launch.aibirds2014 import TrajectoryModel
+from game.launch.aibirds2014 import AIBirds2014
+from game.launch.base import LaunchModel
 from game.plan import ShotPlan
 from game.scene import Scene
 from planner.rebound import plan_rebounds
@@ -61,7 +62,7 @@ def choose_shot(
     bird: str | None = None,
     budget_s: float = 5.0,
     edge: int = 8,
-    model: TrajectoryModel | None = None,
+    model: LaunchModel | None = None,
     rng: random.Random | None = None,
     planner: ReboundPlanner = plan_rebounds,
 ) -> ShotPlan:
@@ -70,10 +71,11 @@ def choose_shot(
     ``bird`` overrides the scene's bird on the sling (for the tap and the passable materials);
     ``budget_s`` bounds the whole decision (the rebound search is cut off through its
     ``deadline`` and the best shot so far is taken); ``edge`` is the rebound planner's zone edge
-    (px). ``model`` a (calibrated) launch model; ``rng`` the random source of the naive strategy
-    (default ``random.Random(0)``: deterministic; an agent passes its own so that repeated
-    decisions differ — the full strategy is deterministic and uses the middle of each bird's
-    tap range); ``planner`` replaces :func:`planner.rebound.plan_rebounds` (tests).
+    (px). ``model`` the (calibrated) launch model of the game (default the 2014 one): every
+    arc, rebound interval, release point and tap is that game's; ``rng`` the random source of
+    the naive strategy (default ``random.Random(0)``: deterministic; an agent passes its own so
+    that repeated decisions differ — the full strategy is deterministic and uses the middle of
+    each bird's tap range); ``planner`` replaces :func:`planner.rebound.plan_rebounds` (tests).
 
     Raises :class:`NoShotError` when the scene has no slingshot.
     """
@@ -85,7 +87,7 @@ def choose_shot(
     if scene.sling is None:
         raise NoShotError(
             f"expected a scene with a slingshot, got none ({scene.reason or 'no slingshot found'})")
-    aim = Aim(scene.sling.box, model or TrajectoryModel(), bird or scene.bird_on_sling, t0)
+    aim = Aim(scene.sling.box, model or AIBirds2014(), bird or scene.bird_on_sling, t0)
     pigs = pig_targets(scene)
     if strategy == "naive":
         return official_naive_plan(aim, scene, pigs, rng or random.Random(0))

@@ -1,10 +1,12 @@
 """Numeric flight of a fan of angles, each at the launch model's own speed for it.
 
-The rebound planner searches at one speed; the game launches every angle at the speed of its
-threshold band (:data:`game.launch.aibirds2014.SPEEDS`). The strategy therefore re-flies
-candidate angles numerically — the planner's flight (:func:`planner.refine.fly_fan_profiled`,
-one fan per speed band, the planner's bounce rule) with the bounce measured in the simulator —
-and keeps the runs of angles that reach the target (:func:`hit_runs`).
+The rebound planner's qualitative search flies one speed; the game launches every direction at
+its own (the 2014 table's band, Science Birds' speed past the rest point:
+:mod:`strategy.launch_physics`). The strategy therefore re-flies candidate angles numerically —
+the planner's flight (:func:`planner.refine.fly_fan_profiled`, one fan per speed, the planner's
+bounce rule) with the game's model as :class:`strategy.launch_physics.PlannerFlight` gives it
+and the bounce measured in the simulator — and keeps the runs of angles that reach the target
+(:func:`hit_runs`).
 Both the rebound re-check (:mod:`strategy.candidates.rebound`) and the fan search
 (:mod:`strategy.candidates.fan`) fly through here.
 
@@ -18,17 +20,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from game.launch.aibirds2014 import (
-    MID_SPEED_INDEX,
-    SPEEDS,
-    SlingBox,
-    TrajectoryModel,
-    is_flyable,
-    planner_physics,
-    reference_point,
-)
 from planner.flight import PixelScene
 from planner.refine import fly_fan_profiled
+from strategy.launch_physics import PlannerFlight
 
 #: Bounce parameters for the rebound planner and the numeric flight (its BOUNCE rule is
 #: v' = friction·w − restitution·u: ``friction`` is the tangential speed kept). Measured in the
@@ -44,26 +38,25 @@ REBOUND_FRICTION = 0.6
 
 def own_speed_hits(
     pixels: PixelScene,
-    sling: SlingBox,
+    flight: PlannerFlight,
     actual_deg: np.ndarray,
     mask: np.ndarray,
-    model: TrajectoryModel | None = None,
 ) -> np.ndarray:
-    """(n,) bool: which actual angles reach ``mask`` (the target's pixels) when each is flown
-    from the sling's reference point at its own launch speed; angles no launch can fly (the
-    correction table's gaps, :func:`game.launch.aibirds2014.is_flyable`) count as misses.
+    """(n,) bool: which directions (actual angles at the flight's origin, degrees) reach
+    ``mask`` (the target's pixels) when each is flown from ``flight.origin`` at its own launch
+    speed; directions no launch can fly (``flight.flyable``: the 2014 table's gaps) count as
+    misses.
 
     The work is one numeric flight per flyable angle — bounded by the count of angles given.
     """
     angles = np.asarray(actual_deg, dtype=np.float64).ravel()
     hit = np.zeros(angles.size, bool)
-    flyable = np.array([is_flyable(float(a)) for a in angles], bool)
+    flyable = np.array([flight.flyable(float(a)) for a in angles], bool)
     if not flyable.any():
         return hit
-    v_mid, gravity = planner_physics(sling, None, model)
     hit[flyable] = fly_fan_profiled(
-        pixels, reference_point(sling), angles[flyable], v_mid, gravity,
-        REBOUND_RESTITUTION, REBOUND_FRICTION, mask, speed_ref=SPEEDS[MID_SPEED_INDEX])
+        pixels, flight.origin, angles[flyable], flight.velocity, flight.gravity,
+        REBOUND_RESTITUTION, REBOUND_FRICTION, mask, speed_ref=flight.speed_ref)
     return hit
 
 

@@ -109,21 +109,28 @@ class RuleThinker:
 
     ``seed`` seeds the naive strategy's random stream (one for the whole round, so that its
     random choices vary from shot to shot as the official agent's do) and, with ``seed + 1``,
-    the exploration shots'. ``edge`` is the rebound planner's zone edge (px).
+    the exploration shots'. ``edge`` is the rebound planner's zone edge (px). ``model`` the
+    launch model every rule aims with (default the 2014 one; :meth:`use_model`).
     """
 
-    def __init__(self, strategy: str = "full", *, seed: int = 0, edge: int = 8) -> None:
+    def __init__(self, strategy: str = "full", *, seed: int = 0, edge: int = 8,
+                 model: LaunchModel | None = None) -> None:
         if strategy not in STRATEGIES:
             raise StrategyError(f"expected a strategy in {STRATEGIES}, got {strategy!r}")
         self.strategy = strategy
         self.edge = edge
+        self.model: LaunchModel = model or AIBirds2014()
         self._rng = random.Random(seed)
         self._explore_rng = random.Random(seed + 1)
+
+    def use_model(self, model: LaunchModel) -> None:
+        """Aim every rule with ``model`` from now on (the game's, maybe calibrated)."""
+        self.model = model
 
     def quick(self, scene: Scene, budget_s: float) -> ShotPlan:
         start = time.monotonic()
         plan = choose_shot(scene, strategy=self.strategy, budget_s=budget_s, edge=self.edge,
-                           rng=self._rng)
+                           rng=self._rng, model=self.model)
         spent = time.monotonic() - start
         if self.strategy != "naive" and spent > OVERRUN_FACTOR * budget_s + 0.5:
             log.warning("planner took %.2f s of a %.2f s budget", spent, budget_s)
@@ -131,16 +138,16 @@ class RuleThinker:
 
     def ideas(self, kind: str, scene: Scene, budget_s: float) -> list[ShotPlan]:
         if kind == "arc":
-            return model_arcs(scene)
+            return model_arcs(scene, self.model)
         if kind == "fan":
-            return fan_plans(scene, budget_s=budget_s)
+            return fan_plans(scene, budget_s=budget_s, model=self.model)
         if kind == "sweep":
-            return sweep(scene)
+            return sweep(scene, model=self.model)
         raise StrategyError(f"expected an idea in {IDEAS}, got {kind!r}")
 
     def explore(self, scene: Scene, budget_s: float) -> ShotPlan:
         return choose_shot(scene, strategy="naive", budget_s=budget_s, edge=self.edge,
-                           rng=self._explore_rng)
+                           rng=self._explore_rng, model=self.model)
 
 
 @dataclass
@@ -171,7 +178,10 @@ class Policy:
         self._notes: list[Note] = []        # predicted vs observed, for the next decision
 
     def use_model(self, model: LaunchModel) -> None:
-        """Aim and simulate with ``model`` (the agent's choice for the game being played)."""
+        """Aim and simulate with ``model`` (the agent's choice for the game being played): the
+        rules and the physics alike."""
+        if isinstance(self.thinker, RuleThinker):
+            self.thinker.use_model(model)
         if self.physics is not None:
             self.physics.use_model(model)
 
@@ -255,7 +265,8 @@ class Policy:
         """The physics decision: a remembered hit, else the simulated choice avoiding this
         bird's misses on this scene (after refitting the model to the last trail)."""
         if previous is not None and previous.level == level and sight.trail_px:
-            line = physics.learn(level, previous.decision.plan, sight.trail_px)
+            line = physics.learn(level, previous.decision.plan, sight.trail_px,
+                                 ppu=sight.camera.ppu)
             if line:
                 notes.append(Note("calibrated", line))
         remembered = mem.good(sig)
@@ -335,10 +346,10 @@ def make_policy(strategy: str = "full", *, seed: int = 0, model: LaunchModel | N
     if strategy == "naive":
         game = model.name if model is not None else "aibirds2014"
         return NaivePolicy(OfficialNaive(game, seed=seed, model=model))
-    thinker = RuleThinker(strategy, seed=seed, edge=edge)
+    thinker = RuleThinker(strategy, seed=seed, edge=edge, model=model)
     if strategy != "full":
         return Policy(thinker, memory=None, deep_budget_s=deep_budget_s)
-    physics = PhysicsChooser(model or AIBirds2014(), think, seed=seed)
+    physics = PhysicsChooser(thinker.model, think, seed=seed)
     return Policy(thinker, memory=ShotMemory(), deep_budget_s=deep_budget_s, physics=physics,
                   world_source=world_source)
 

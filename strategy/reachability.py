@@ -1,9 +1,9 @@
 """Is a direct shot free? The model's parabola checked against the representation's solid pixels.
 
-A **direct** shot flies the launch model's drag-free parabola
-(:class:`game.launch.aibirds2014.Flight`) from the reference point to the target. This module
-walks that parabola over the representation image ((H, W, 3) uint8, channel 0 the cell id,
-screen px, y down) and reports what it crosses before it arrives.
+A **direct** shot flies the launch model's drag-free parabola (:class:`game.launch.base.Flight`)
+from its origin (2014: the reference point; Science Birds: the drag point) to the target. This
+module walks that parabola over the representation image ((H, W, 3) uint8, channel 0 the cell
+id, screen px, y down) and reports what it crosses before it arrives.
 
 What counts as passable (the bird breaks through it), per bird: each material has an allowance,
 in units of the scene scale ``s`` (px per model unit, ~90 px on a zoomed-out Chrome screen), and
@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from game.cells import BLOCKS, CELL_NAMES, FLIGHT_FREE, Cell
-from game.launch.aibirds2014 import Flight
+from game.launch.base import Flight
 
 _FREE = (*FLIGHT_FREE, Cell.PIG)
 _HARD = (Cell.GROUND, Cell.HILL, Cell.TNT)

@@ -42,17 +42,20 @@ def plain_levels() -> list[Path]:
     return paths
 
 
-#: The launch model the simulator flies with (its default); every round here is told it.
+#: The launch model the simulator flies with: its default, Science Birds (the strategy test
+#: plays the 2014 model too); every round here is told it.
 SIM_MODEL = simulator_model()
+assert SIM_MODEL.name == "sciencebirds"
 
 
-def _server(paths, backend_cls=None, **kw) -> GameServer:
+def _server(paths, backend_cls=None, model: str | None = None, **kw) -> GameServer:
     from simulator.backend import SimulatorBackend
     from simulator.levels import load_levels
 
     levels = load_levels(paths)
     cls = backend_cls or SimulatorBackend
-    return GameServer(lambda: cls(levels, launch_model=SIM_MODEL), port=0, **kw).start()
+    flies = simulator_model(model)
+    return GameServer(lambda: cls(levels, launch_model=flies), port=0, **kw).start()
 
 
 def _config(**kw) -> PlayConfig:
@@ -84,15 +87,17 @@ def _counting(base):
 
 
 # --- the point of it all --------------------------------------------------------------------
-def test_full_strategy_clears_behind_the_corner_levels_naive_cannot(tmp_path):
+@pytest.mark.parametrize("model", ["sciencebirds", "aibirds2014"])
+def test_full_strategy_clears_behind_the_corner_levels_naive_cannot(tmp_path, model):
     btc = _bundled("btc_*.xml")[:4]  # keep the test short; the benchmark plays them all
     results = {}
     for strategy in ("full", "naive"):
-        with _server(btc) as server:
+        with _server(btc, model=model) as server:
             client = AgentClient(*server.address, timeout=120.0)
             results[strategy] = play_round(
                 client, strategy=strategy,
-                config=_config(max_attempts=1, physics=True, think_seconds=2.0),
+                config=_config(max_attempts=1, physics=True, think_seconds=2.0,
+                               launch_model=model),
                 out=tmp_path / strategy, save_images=False,
             )
     full, naive = results["full"], results["naive"]
@@ -274,7 +279,7 @@ def test_termination_byte_ends_the_round_cleanly_with_a_complete_log(plain_level
 
 
 def test_play_command_json_last_line(plain_levels, capsys, tmp_path):
-    from agent.cli import main
+    from cornershot.cli import main
 
     with _server(plain_levels[:1]) as server:
         code = main(["play", "--port", str(server.address[1]), "--levels", "1",
@@ -290,7 +295,7 @@ def test_play_command_json_last_line(plain_levels, capsys, tmp_path):
 
 
 def test_demo_plays_bundled_levels_and_prints_a_table(capsys):
-    from agent.cli import main
+    from cornershot.cli import main
 
     assert main(["demo", "--levels", "1", "--max-attempts", "1"]) == 0
     out = capsys.readouterr().out.splitlines()

@@ -129,14 +129,12 @@ def test_an_unanswered_load_falls_back_to_the_level_the_server_shows():
 @pytest.mark.parametrize("argv, says", [
     (["play", "--timeout", "0"], "timeout"),
     (["play", "--levels", "3-1"], "runs backwards"),
-    (["play", "--reconnect-budget", "-1"], "reconnect_budget_s"),
+    (["play", "--reconnect-budget", "-1"], "--reconnect-budget"),  # the flag, not a parameter
 ])
 def test_bad_play_options_are_one_line_and_exit_2(argv, says, capsys):
-    from agent.cli import main
+    from cornershot.cli import main
 
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-    assert exc.value.code == 2
+    assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and says in err[0] and err[0].startswith("cornershot")
 

@@ -225,14 +225,14 @@ def test_overlay_marks_sling_target_and_caption_without_touching_the_input():
 
 # --- CLI ------------------------------------------------------------------------------------
 def test_play_parser_reads_host_port_team_from_the_environment(monkeypatch):
-    from agent.cli import build_parser
+    from cornershot.cli import build_parser
 
     monkeypatch.setenv("CORNERSHOT_HOST", "10.0.0.7")
     monkeypatch.setenv("CORNERSHOT_PORT", "2099")
     monkeypatch.setenv("CORNERSHOT_TEAM", "42")
     args = build_parser().parse_args(["play", "--levels", "1-3", "--json"])
     assert (args.host, args.port, args.team, args.levels, args.strategy) == (
-        "10.0.0.7", 2099, 42, "1-3", "full"
+        "10.0.0.7", 2099, 42, (1, 2, 3), "full"
     )
     args = build_parser().parse_args(["play", "--port", "3000", "--strategy", "naive"])
     assert args.port == 3000 and args.strategy == "naive"
@@ -242,7 +242,7 @@ def test_play_against_nothing_gives_up_cleanly(capsys):
     """No server on the port: backoff, one clear message, exit 1, still a JSON last line."""
     import socket
 
-    from agent.cli import main
+    from cornershot.cli import main
 
     s = socket.socket()
     s.bind(("127.0.0.1", 0))

@@ -200,7 +200,7 @@ def test_pick_model_from_dialect_size_and_a_flight() -> None:
 def test_the_trajectory_command_takes_a_model_and_refuses_bad_percentages(capsys) -> None:
     import json
 
-    from agent.cli import main
+    from cornershot.cli import main
 
     assert main(["trajectory", "--sling", "183,332,18,64", "--target", "600,300",
                  "--model", "sciencebirds", "--tap-percent", "80", "--json"]) == 0

@@ -10,17 +10,21 @@ import math
 import numpy as np
 import pytest
 
-from game.launch.aibirds2014 import AIBirds2014
+from game.launch import get_model
+from game.launch.aibirds2014 import AIBirds2014, reference_point
+from game.launch.sciencebirds import SIM_SLING_SCALE_UNITS, ScienceBirds
 from game.plan import ShotPlan
 from game.scene import Scene
+from protocol.backend import Shot
 from protocol.gamestate import GameState
 from simulator.backend import SimulatorBackend
+from simulator.launch import plan_launch
 from simulator.levels import bundled_level_paths, load_level
 from strategy.candidates.naive import naive_shot
 from strategy.memory import ShotMemory
 from strategy.physics.candidates import arrival_tap_ms, candidates, targets_of
 from strategy.physics.rollout import Candidate, Rollouts
-from strategy.physics.think import PhysicsChooser, ThinkConfig, rollout_budget
+from strategy.physics.think import PhysicsChooser, ThinkConfig, refit, rollout_budget
 from strategy.physics.truth import level_now, oracle_sight
 from strategy.policy import make_policy
 from vision.pipeline import analyse
@@ -37,23 +41,26 @@ def _seen(backend: SimulatorBackend) -> tuple[Scene, object]:
     return analyse(backend.screenshot()), oracle_sight(backend.world)
 
 
-@pytest.fixture(scope="module")
-def back_wall():
-    """btc_02 (a pig under a roof, reached only off the back wall): the chooser's plan."""
-    backend = SimulatorBackend([_level("btc_02_back_wall.xml")])
+@pytest.fixture(scope="module", params=["aibirds2014", "sciencebirds"])
+def back_wall(request):
+    """btc_02 (a pig under a roof, reached only off the back wall) with birds flying under
+    each game's launch model: the chooser's plan, aimed with that model."""
+    name = request.param
+    backend = SimulatorBackend([_level("btc_02_back_wall.xml")], launch_model=name)
     scene, sight = _seen(backend)
-    chooser = PhysicsChooser(AIBirds2014(), SMALL, seed=3)
+    chooser = PhysicsChooser(get_model(name), SMALL, seed=3)
     return backend, scene, sight, chooser, chooser.choose(scene, sight)
 
 
 def test_the_simulated_shot_wins_where_the_naive_shot_fails(back_wall):
-    backend, scene, _sight, _chooser, plan = back_wall
+    backend, scene, _sight, chooser, plan = back_wall
+    name = chooser.model.name
     pig = scene.pigs[0]
-    naive = naive_shot(backend.sling_box(), (pig.x, pig.y), bird="red")
-    assert SimulatorBackend([_level("btc_02_back_wall.xml")]).play_release(
+    naive = naive_shot(backend.sling_box(), (pig.x, pig.y), bird="red", model=chooser.model)
+    assert SimulatorBackend([_level("btc_02_back_wall.xml")], launch_model=name).play_release(
         naive.release)["state"] != "WON"          # the naive shot hits the roof
-    out = SimulatorBackend([_level("btc_02_back_wall.xml")]).play_release(plan.release,
-                                                                          plan.tap_ms)
+    out = SimulatorBackend([_level("btc_02_back_wall.xml")], launch_model=name).play_release(
+        plan.release, plan.tap_ms)
     assert out["state"] == "WON"
     # a rebound-only level falls to a rebound on the first shot, predicted and explained
     assert plan.method == "rebound" and plan.planned
@@ -64,8 +71,8 @@ def test_the_simulated_shot_wins_where_the_naive_shot_fails(back_wall):
 
 
 def test_a_fixed_seed_gives_the_same_decision(back_wall):
-    _backend, scene, sight, _chooser, plan = back_wall
-    again = PhysicsChooser(AIBirds2014(), SMALL, seed=3).choose(scene, sight)
+    _backend, scene, sight, chooser, plan = back_wall
+    again = PhysicsChooser(chooser.model, SMALL, seed=3).choose(scene, sight)
     assert (again.release, again.tap_ms, again.predicted) == (plan.release, plan.tap_ms,
                                                               plan.predicted)
 
@@ -83,10 +90,11 @@ def test_the_budget_holds_by_counted_rollouts():
 
 def test_world_forks_and_the_oracle_level_reproduce_the_game():
     level = _level("std_02_wood_hut.xml")
-    backend = SimulatorBackend([level])
+    model = get_model("sciencebirds")
+    backend = SimulatorBackend([level], launch_model=model)
     sight = oracle_sight(backend.world)
-    roll = Rollouts(sight, AIBirds2014())
-    release = AIBirds2014().release_point(backend.sling_box(), 8.0)
+    roll = Rollouts(sight, model)
+    release = model.release_point(backend.sling_box(), 8.0)
     cand = Candidate(release, 0, "sweep", None, "8°")
     first, second = roll.fly(cand), roll.fly(cand)
     assert first == second                      # forks of one settled world: identical
@@ -121,8 +129,8 @@ def test_birds_with_an_ability_get_arrival_taps_and_no_tap():
 
 
 def test_the_policy_simulates_and_avoids_only_this_birds_misses():
-    backend = SimulatorBackend([_level("btc_03_attic.xml")])
-    policy = make_policy("full", think=SMALL,
+    backend = SimulatorBackend([_level("btc_03_attic.xml")], launch_model="sciencebirds")
+    policy = make_policy("full", think=SMALL, model=get_model("sciencebirds"),
                          world_source=lambda _scene: oracle_sight(backend.world))
     scene = analyse(backend.screenshot())
     first = policy.choose(1, 1, scene, 1.0)
@@ -142,7 +150,11 @@ def test_the_policy_simulates_and_avoids_only_this_birds_misses():
 
 def test_the_launch_model_learns_from_an_observed_flight(back_wall):
     backend, _scene, _sight, chooser, plan = back_wall
-    fast = AIBirds2014(scale_factor=1.06)        # the game flies 6 % faster than modelled
+    model = chooser.model
+    # the game flies 6 % faster (2014: its scale factor) or 6 % larger on the screen (Science
+    # Birds: px per unit) than modelled
+    fast = (AIBirds2014(scale_factor=1.06) if isinstance(model, AIBirds2014)
+            else ScienceBirds(scale_units=SIM_SLING_SCALE_UNITS / 1.06))
     flight = fast.fly(plan.sling, plan.release)
     t = np.arange(0.0, 900.0, 20.0)
     xs, ys = flight.position(t)
@@ -150,5 +162,40 @@ def test_the_launch_model_learns_from_an_observed_flight(back_wall):
     line = chooser.learn(1, plan, trail)
     assert line is not None and "refitted" in line
     tuned = chooser._model(1, "red")
-    assert abs(tuned.scale_factor - 1.06) < abs(AIBirds2014().scale_factor - 1.06)
+    if isinstance(model, AIBirds2014):
+        assert isinstance(tuned, AIBirds2014)
+        assert abs(tuned.scale_factor - 1.06) < abs(model.scale_factor - 1.06)
+    else:
+        assert isinstance(tuned, ScienceBirds)
+        assert abs(tuned.scale_units - fast.scale_units) < abs(model.scale_units -
+                                                               fast.scale_units)
     assert backend.state() == GameState.PLAYING
+
+
+def test_science_birds_learns_the_launch_speed_the_rollouts_fly():
+    """Science Birds' own calibration refits the px scale, which the rollouts (world units,
+    the level's camera) never use; with the scene's px per unit known the launch speed is
+    refitted instead, and the next rollouts launch the bird that much faster."""
+    backend = SimulatorBackend([_level("btc_02_back_wall.xml")], launch_model="sciencebirds")
+    sight = oracle_sight(backend.world)
+    model = get_model("sciencebirds")
+    sling, ppu = sight.sling, sight.camera.ppu
+    release = model.release_point(sling, 30.0)
+    fast = ScienceBirds(speed=10.4, px_per_unit=ppu)    # the game launches 4 % faster
+    xs, ys = fast.fly(sling, release).position(np.arange(0.0, 900.0, 20.0))
+    trail = [(float(x), float(y)) for x, y in zip(xs, ys)]
+    tuned = refit(model, trail, sling, release, ppu)
+    assert isinstance(tuned, ScienceBirds) and tuned.speed == pytest.approx(10.4, abs=0.03)
+    assert tuned.px_per_unit == ppu
+    cand = Candidate(release, 0, "sweep", None, "30°")
+    shot = Rollouts(sight, tuned)
+    base = Rollouts(sight, model)
+    for roll, speed in ((shot, 10.4), (base, 10.0)):
+        launch = plan_launch(Shot(*(int(v) for v in reference_point(sling)),
+                                  release[0] - int(reference_point(sling)[0]),
+                                  release[1] - int(reference_point(sling)[1])),
+                             sling, sight.camera, roll.model, sight.level.slingshot)
+        assert launch is not None and launch.speed == pytest.approx(speed, abs=0.03)
+    assert shot.fly(cand) != base.fly(cand)      # the refitted speed is what is flown
+    # without the scene's scale the model's own calibration is used (the px scale)
+    assert refit(model, trail, sling, release).speed == model.speed

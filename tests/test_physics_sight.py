@@ -5,8 +5,10 @@ from __future__ import annotations
 
 from typing import Any
 
+import pytest
+
 from agent.observe import SeenWorld, trail_of
-from game.launch.aibirds2014 import AIBirds2014
+from game.launch import get_model
 from protocol.errors import ProtocolError
 from protocol.local import LocalClient
 from simulator.backend import SimulatorBackend
@@ -15,9 +17,10 @@ from strategy.physics.think import PhysicsChooser, ThinkConfig
 from vision.pipeline import analyse
 
 
-def _client(name: str) -> tuple[SimulatorBackend, LocalClient]:
+def _client(name: str, model: str = "sciencebirds") -> tuple[SimulatorBackend, LocalClient]:
+    """The level served in-process, birds flying with ``model`` (the simulator's default)."""
     path = next(p for p in bundled_level_paths() if str(p).endswith(name))
-    backend = SimulatorBackend([load_level(path)])
+    backend = SimulatorBackend([load_level(path)], launch_model=model)
     client = LocalClient(backend)
     client.connect()
     client.configure(1)
@@ -36,13 +39,14 @@ class _NoTruth:
         raise ProtocolError("ground-truth reply: expected JSON, got empty text")
 
 
-def test_the_ground_truth_is_rebuilt_and_a_shot_simulated_there_wins():
-    backend, client = _client("btc_04_ceiling_pit.xml")
+@pytest.mark.parametrize("model", ["aibirds2014", "sciencebirds"])
+def test_the_ground_truth_is_rebuilt_and_a_shot_simulated_there_wins(model: str):
+    backend, client = _client("btc_04_ceiling_pit.xml", model)
     scene = analyse(client.do_screenshot())
     sight = SeenWorld(client)(scene)
     assert sight is not None and sight.source == "truth"
     assert len(sight.level.pigs) == 1 and sight.sling == backend.sling_box()
-    plan = PhysicsChooser(AIBirds2014(), ThinkConfig(think_seconds=2.0, lookahead=False)
+    plan = PhysicsChooser(get_model(model), ThinkConfig(think_seconds=2.0, lookahead=False)
                           ).choose(scene, sight)
     assert backend.play_release(plan.release, plan.tap_ms)["state"] == "WON"
     after = SeenWorld(client)(analyse(client.do_screenshot()))

@@ -244,7 +244,7 @@ def test_backpropagation_narrows_the_authors_interval(wall_plan):
 def test_cli_plan_json_and_overlay(tmp_path, capsys):
     from PIL import Image
 
-    from agent.cli import main
+    from cornershot.cli import main
 
     polys, pig = SCENES["wall"]
     rep, _ = build_scene(polys, pig)
@@ -262,14 +262,14 @@ def test_cli_plan_json_and_overlay(tmp_path, capsys):
     assert img.shape == rep.shape and img.std() > 0
     rc = main(["plan", str(tmp_path / "nope.png"), "--origin", "1,1", "--target", "2,2",
                "--velocity", "70"])
-    assert rc == 2 and "no representation image" in capsys.readouterr().err
+    assert rc == 2 and "nope.png does not exist" in capsys.readouterr().err
 
 
 def test_cli_plan_defaults_are_the_api_defaults(tmp_path, capsys):
     """One default (issue 16): ``cornershot plan`` gives plan_rebounds' own intervals."""
     from PIL import Image
 
-    from agent.cli import main
+    from cornershot.cli import main
 
     polys, pig = SCENES["wall"]
     rep, _ = build_scene(polys, pig)
@@ -296,12 +296,12 @@ def test_cli_plan_defaults_are_the_api_defaults(tmp_path, capsys):
     (["--core", "-1"], "--core"),
     (["--speed-ref", "-2"], "--speed-ref"),
     (["--edge", "0"], "--edge"),
-    (["--overlay", "/nonexistent-dir/x.png"], "cannot write the overlay"),
+    (["-o", "/proc/nonexistent-dir/x.png"], "-o: cannot write"),
 ])
 def test_cli_plan_bad_flags_give_one_line(tmp_path, capsys, extra, needle):
     from PIL import Image
 
-    from agent.cli import main
+    from cornershot.cli import main
 
     polys, pig = SCENES["wall"]
     rep, _ = build_scene(polys, pig)
@@ -316,7 +316,7 @@ def test_cli_plan_bad_flags_give_one_line(tmp_path, capsys, extra, needle):
 
 
 def test_cli_plan_garbage_png_gives_one_line(tmp_path, capsys):
-    from agent.cli import main
+    from cornershot.cli import main
 
     path = tmp_path / "broken.png"
     path.write_bytes(b"\x89PNG\r\n\x1a\n" + b"garbage" * 10)
@@ -404,7 +404,7 @@ def test_bench_btc_defaults_are_the_planner_defaults():
 
 def test_btc4_command_line_equals_the_api(shared_dir, capsys):
     """The README's ``cornershot plan`` example on BTC-4 returns the bench's refined interval."""
-    from agent.cli import main
+    from cornershot.cli import main
 
     rep, s = btc_scene(shared_dir, "BTC-4")
     rc = main(["plan", str(shared_dir / "btc" / s["image"]), "--origin", "131,336",

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from agent.cli import main
+from cornershot.cli import main
 from protocol.client import AgentClient
 from protocol.gamestate import GameState
 from protocol.replay import ReplayBackend
@@ -58,7 +58,11 @@ def test_bad_folders_are_clear_errors(tmp_path: Path) -> None:
         ReplayBackend(tmp_path).screenshot()
 
 
-def test_replay_over_loopback_logs_shots_as_json_lines(shots_dir: Path) -> None:
+def test_replay_over_loopback_logs_shots_as_json_lines(shots_dir: Path, tmp_path: Path,
+                                                       monkeypatch) -> None:
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)  # the shot log goes to the working directory, never beside DIR
     with GameServer(lambda: ReplayBackend(shots_dir), port=0) as srv:
         with AgentClient(port=srv.address[1], timeout=5) as c:
             assert c.configure(42) == (1, 0, 4)
@@ -69,7 +73,8 @@ def test_replay_over_loopback_logs_shots_as_json_lines(shots_dir: Path) -> None:
             assert c.shoot(100, 300, 50, 0, 0, 0, fast=True, polar=True) is True
             assert c.get_my_score() == [0, 0, 0, 0]
             assert c.get_game_state() is GameState.PLAYING
-    log = shots_dir.parent / "run1.shots.jsonl"
+    log = work / "run1.shots.jsonl"
+    assert not (shots_dir.parent / "run1.shots.jsonl").exists()
     lines = [json.loads(line) for line in log.read_text().splitlines()]
     assert len(lines) == 2
     assert lines[0]["level"] == 2 and lines[0]["screenshot"] == "b.png"
@@ -79,7 +84,7 @@ def test_replay_over_loopback_logs_shots_as_json_lines(shots_dir: Path) -> None:
 
 
 def test_unwritable_shot_log_falls_back_to_logging(shots_dir: Path, caplog) -> None:
-    b = ReplayBackend(shots_dir, shot_log=shots_dir / "no" / "such" / "dir" / "log.jsonl")
+    b = ReplayBackend(shots_dir, shot_log=shots_dir.parent / "no" / "such" / "dir" / "log.jsonl")
     from protocol.backend import Shot
 
     assert b.shoot(Shot(1, 2, 3, 4)) and b.shoot(Shot(1, 2, 3, 4))
@@ -111,7 +116,7 @@ def serving(*args: str) -> Iterator[int]:
     """``cornershot serve --port 0 ARGS…`` as a child process; yields its port, then Ctrl-C
     (which must exit 0)."""
     exe = Path(sys.executable).parent / "cornershot"
-    cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "agent.cli"]
+    cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "cornershot.cli"]
     proc = subprocess.Popen(
         [*cmd, "serve", "--port", "0", *args],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,

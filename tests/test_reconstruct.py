@@ -87,18 +87,21 @@ REBOUNDS: dict[str, tuple[float, ...]] = {
                          ids=lambda p: p.stem)
 def test_rebuilt_world_plays_like_the_original(path: Path) -> None:
     """The rebound shots win in the world rebuilt from the screenshot as in the original;
-    the naive shot (the 2014 model's low arc at the pig) leaves the same pigs in both."""
+    the naive shot (the 2014 model's low arc at the pig) leaves the same pigs in both. The
+    angles are the 2014 model's ranges: birds fly with it here (not the simulator's default)."""
     from game.launch.aibirds2014 import AIBirds2014
 
     seen = _seen(str(path), 840, 480)
     rebuilt = rebuild(seen, "scene+image").level
     for angle in REBOUNDS[path.stem[:6]]:
         for level in (seen.level, rebuilt):
-            assert SimulatorBackend([level]).play_angle(angle)["pigs_left"] == 0, (level, angle)
+            assert SimulatorBackend([level], launch_model="aibirds2014").play_angle(angle)[
+                "pigs_left"] == 0, (level, angle)
     pig, sling = seen.scene.pigs[0], seen.scene.sling
     assert sling is not None
     naive = AIBirds2014().solve(sling.box, (pig.x, pig.y))[0]
-    left = [SimulatorBackend([lv]).play_angle(naive)["pigs_left"] for lv in (seen.level, rebuilt)]
+    left = [SimulatorBackend([lv], launch_model="aibirds2014").play_angle(naive)["pigs_left"]
+            for lv in (seen.level, rebuilt)]
     assert left[0] == left[1] == 1  # the naive low arc fails on a behind-the-corner level
 
 

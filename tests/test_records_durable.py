@@ -250,7 +250,7 @@ def test_sigterm_ends_the_run_like_ctrl_c_with_a_summary(tmp_path):
     out = tmp_path / "records"
     with simulator_server(bundled_levels("std_*.xml")) as server:
         proc = subprocess.Popen(
-            [sys.executable, "-m", "agent.cli", "play", "--port", str(server.address[1]),
+            [sys.executable, "-m", "cornershot.cli", "play", "--port", str(server.address[1]),
              "--out", str(out), "--no-images", "--plan-budget", "0.3", "--deep-budget", "0"],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 import protocol.server
-from agent.cli import main
+from cornershot.cli import main
 from simulator.levels import bundled_level_paths
 
 BROKEN = """<?xml version="1.0" encoding="utf-16"?>
@@ -31,7 +31,7 @@ BROKEN = """<?xml version="1.0" encoding="utf-16"?>
 
 def _cornershot() -> list[str]:
     exe = Path(sys.executable).parent / "cornershot"
-    return [str(exe)] if exe.exists() else [sys.executable, "-m", "agent.cli"]
+    return [str(exe)] if exe.exists() else [sys.executable, "-m", "cornershot.cli"]
 
 
 class _NoServe:
@@ -91,9 +91,7 @@ def test_serve_a_broken_level_from_the_shell_exits_non_zero_without_a_traceback(
 
 
 def test_version(capsys) -> None:
-    with pytest.raises(SystemExit) as exit_:
-        main(["--version"])
-    assert exit_.value.code == 0
+    assert main(["--version"]) == 0  # main returns the exit code, as the shell sees it
     assert capsys.readouterr().out.strip() == f"cornershot {version('cornershot')}"
 
 
@@ -130,12 +128,12 @@ def test_serve_aibirds_defaults_to_plain_labels_and_never_idles_out_with_0(monke
 
 
 @pytest.mark.parametrize("argv,message", [
-    (["--port", "99999"], "--port: expected a TCP port 0-65535 (0 = any free port), got 99999"),
-    (["--port", "-1"], "--port: expected a TCP port 0-65535"),
-    (["--size", "640by480"], "--size: expected WxH such as 640x480, got '640by480'"),
-    (["--size", "100000x480"], "--size: expected sides 16-4096 px, got 100000x480"),
-    (["--max-clients", "0"], "--max-clients: expected at least 1, got 0"),
-    (["--round", "255"], "--round: expected 1-254, got 255"),
+    (["--port", "99999"], "--port: got 99999 (expected a TCP port 0-65535; 0 = any free port)"),
+    (["--port", "-1"], "--port: got -1 (expected a TCP port 0-65535"),
+    (["--size", "640by480"], "--size: got '640by480' (expected WxH such as 840x480 or 640x480)"),
+    (["--size", "100000x480"], "--size: got 100000x480 (expected sides 16-4096 px)"),
+    (["--max-clients", "0"], "--max-clients: got 0 (expected a whole number >= 1)"),
+    (["--round", "255"], "--round: got 255 (expected a round number 1-254)"),
     (["--replay", ".", "--size", "640x480"], "--size applies to the simulator, not to --replay"),
 ])
 def test_bad_serve_options_are_one_line_and_exit_2(argv, message, capsys) -> None:
@@ -150,7 +148,7 @@ def test_serve_port_99999_from_the_shell_is_one_line_exit_2() -> None:
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == [
-        "cornershot serve: --port: expected a TCP port 0-65535 (0 = any free port), got 99999"]
+        "cornershot serve: --port: got 99999 (expected a TCP port 0-65535; 0 = any free port)"]
 
 
 def test_serve_on_a_port_in_use_is_one_line_exit_2(capsys) -> None:

@@ -155,14 +155,16 @@ def test_same_shot_same_outcome_bit_for_bit(open_pig: SimulatorBackend) -> None:
     assert results[0] == results[1]
 
 
-def test_launch_follows_the_aibirds_model(open_pig: SimulatorBackend) -> None:
+def test_launch_follows_the_aibirds_model() -> None:
+    open_pig = SimulatorBackend([parse_level(OPEN_PIG)], launch_model="aibirds2014")
     box = open_pig.sling_box()
     model = TrajectoryModel()
     for angle in (10.0, 35.0, 60.0):
         open_pig.restart_level()
         fx, fy = (int(v) for v in reference_point(box))
         rx, ry = release_point(box, angle)
-        launch = plan_launch(Shot(fx, fy, rx - fx, ry - fy), box, open_pig.camera())
+        launch = plan_launch(Shot(fx, fy, rx - fx, ry - fy), box, open_pig.camera(),
+                             "aibirds2014")
         assert launch.pull == 1.0
         flight = model.flight_from_release(box, (rx, ry))  # the integer release point
         assert math.isclose(launch.actual_angle_deg, flight.actual_angle_deg, abs_tol=1e-9)
@@ -175,7 +177,7 @@ def test_launch_follows_the_aibirds_model(open_pig: SimulatorBackend) -> None:
 
 
 def test_sim_and_render_commands_write_frames_outcome_and_truth(tmp_path) -> None:
-    from agent.cli import main
+    from cornershot.cli import main
 
     level = next(p for p in bundled_level_paths() if p.stem.startswith("std_01"))
     png = tmp_path / "level.png"
@@ -253,14 +255,14 @@ def test_ground_truth_61_to_64_over_the_server(dialect: str) -> None:
                 assert d.max() <= 2  # … by at most 2 px
 
 
-def test_sim_and_render_name_the_broken_line_and_exit_non_zero(tmp_path, caplog) -> None:
-    from agent.cli import main
+def test_sim_and_render_name_the_broken_line_and_exit_non_zero(tmp_path, capsys) -> None:
+    from cornershot.cli import main
 
     bad = tmp_path / "typo.xml"
     bad.write_text(OPEN_PIG.replace("<Pig ", "<Pgi "))
     for argv in (["render", str(bad), "-o", str(tmp_path / "x.png")],
                  ["sim", str(bad), "--shot", "30", "--out", str(tmp_path / "run")]):
-        caplog.clear()
         assert main(argv) == 2
-        assert f"{bad}:3: <Pgi> unknown game object" in caplog.text
+        err = capsys.readouterr().err
+        assert f"{bad}:3: <Pgi> unknown game object" in err and err.count("\n") == 1
     assert not (tmp_path / "x.png").exists() and not (tmp_path / "run").exists()

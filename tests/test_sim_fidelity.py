@@ -208,7 +208,7 @@ def test_render_and_sim_take_size_and_launch_model(tmp_path: Path) -> None:
 
     from PIL import Image
 
-    from agent.cli import main
+    from cornershot.cli import main
     from simulator.levels import bundled_level_paths
 
     level = next(p for p in bundled_level_paths() if p.stem.startswith("std_01"))
@@ -220,6 +220,4 @@ def test_render_and_sim_take_size_and_launch_model(tmp_path: Path) -> None:
     assert main(["sim", str(level), "--shot", "6.1", "--out", str(out), "--every", "0",
                  "--launch-model", "sciencebirds"]) == 0
     assert json.loads((out / "outcome.json").read_text())["launch_model"] == "sciencebirds"
-    with pytest.raises(SystemExit) as info:
-        main(["render", str(level), "-o", str(png), "--size", "640by480"])
-    assert info.value.code == 2
+    assert main(["render", str(level), "-o", str(png), "--size", "640by480"]) == 2

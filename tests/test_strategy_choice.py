@@ -329,9 +329,11 @@ def test_the_bounce_constants_match_the_simulators_bounce_off_the_ground() -> No
 
 
 def test_the_planner_flies_the_launch_models_table_speeds() -> None:
-    """The strategy asks the rebound planner to refine at each angle's own table speed
-    (v_mid is the speed of table entry MID_SPEED_INDEX)."""
-    from game.launch.aibirds2014 import MID_SPEED_INDEX
+    """The strategy asks the rebound planner to refine at each direction's own table speed,
+    the table speed at the ACTUAL angle as the official model flies it (v_mid is the speed of
+    table entry MID_SPEED_INDEX)."""
+    from game.launch.aibirds2014 import MID_SPEED_INDEX, speed_for_actual
+    from strategy.launch_physics import table_profile
 
     seen: list[dict] = []
 
@@ -342,4 +344,7 @@ def test_the_planner_flies_the_launch_models_table_speeds() -> None:
     choose_shot(_scene(_bunker(_with_pig(_open_rep(), 600, 411)), [(600, 411, 8)]),
                 planner=planner, budget_s=0.5)
     params = seen[0]["params"]
-    assert isinstance(params, SearchParams) and params.speed_ref == SPEEDS[MID_SPEED_INDEX]
+    assert isinstance(params, SearchParams) and params.speed_ref == table_profile()
+    for actual in (-20.0, 9.0, 30.0, 44.0, 60.0, 80.0):
+        expected = speed_for_actual(math.radians(actual), 1.0) / SPEEDS[MID_SPEED_INDEX]
+        assert float(table_profile().at([actual])[0]) == pytest.approx(expected, abs=1e-8)

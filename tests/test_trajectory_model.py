@@ -238,7 +238,7 @@ def test_cli_low_first_and_bad_input(capsys) -> None:
 
 
 def test_cornershot_dispatches_the_trajectory_command(capsys) -> None:
-    from agent.cli import main
+    from cornershot.cli import main
 
     assert main(["trajectory", "--sling", "179,262,18,73", "--target", "560,330", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["shots"][0]["dx"] == -725

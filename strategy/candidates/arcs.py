@@ -10,13 +10,16 @@ Frames: screen pixels (y down); angles degrees CCW from +x, y up (launch angles)
 
 from __future__ import annotations
 
-from game.launch.aibirds2014 import TrajectoryModel, release_point
+from game.launch.aibirds2014 import AIBirds2014
+from game.launch.base import LaunchModel
 from game.plan import ShotPlan
 from game.scene import Scene
+from strategy.launch_physics import aimed_releases
 
 
-def model_arcs(scene: Scene) -> list[ShotPlan]:
-    """One shot per launch-model solution (low, then high arc) per pig; ``[]`` without sling.
+def model_arcs(scene: Scene, model: LaunchModel | None = None) -> list[ShotPlan]:
+    """One shot per solution (low, then high arc) of ``model`` (default the 2014 one) per pig;
+    ``[]`` without sling.
 
     >>> from game.scene import Pig, Sling
     >>> plans = model_arcs(Scene(840, 480, Sling(179, 262, 18, 73), "", pigs=(Pig(700, 330, 8),)))
@@ -26,15 +29,14 @@ def model_arcs(scene: Scene) -> list[ShotPlan]:
     if scene.sling is None or not scene.pigs:
         return []
     sling = scene.sling.box
-    model = TrajectoryModel()
+    model = model or AIBirds2014()
     rx = scene.sling.reference_point[0]
     plans: list[ShotPlan] = []
     for pig in sorted(scene.pigs, key=lambda p: abs(p.x - rx)):
-        for k, angle in enumerate(model.solve(sling, (pig.x, pig.y))):  # [] out of reach
+        for arc in aimed_releases(model, sling, (pig.x, pig.y)):  # [] out of reach
             plans.append(ShotPlan.from_release(
-                sling, release_point(sling, angle, nearest=True),
-                target=(float(pig.x), float(pig.y)), method="arc",
-                reason=(f"exploring: the model's {'low' if k == 0 else 'high'} arc at pig at "
+                sling, arc.release, target=(float(pig.x), float(pig.y)), method="arc",
+                reason=(f"exploring: the model's {arc.label} arc at pig at "
                         f"({pig.x:.0f}, {pig.y:.0f}), whatever the path check says"),
             ))
     return plans

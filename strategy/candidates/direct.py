@@ -16,9 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from game.launch.aibirds2014 import release_point
 from game.plan import ShotPlan
 from strategy.aim import Aim
+from strategy.launch_physics import aimed_releases
 from strategy.physics.candidates import first_tap
 from strategy.reachability import PathCheck, check_direct_path, penetration_for
 from strategy.targets import Target
@@ -29,22 +29,23 @@ LOW_ARC_MAX_ENERGY = 0.5
 
 @dataclass(frozen=True)
 class DirectArc:
-    """One of the launch model's arcs at ``target``: the launch angle (rad), whether it is the
-    high one, and what its path crosses."""
+    """One of the launch model's arcs at ``target``: the launch angle (rad) of its whole-pixel
+    ``release`` point (screen px), whether it is the high one, and what its path crosses."""
 
     target: Target
     launch_rad: float
     high: bool
     check: PathCheck
+    release: tuple[int, int]
 
     def describe(self) -> str:
         return (f"{self.target.label()}: direct {'high' if self.high else 'low'} arc "
                 f"{math.degrees(self.launch_rad):.2f}° {self.check.describe()}")
 
     def plan(self, aim: Aim, note: str) -> ShotPlan:
-        """The shot along this arc (the release point nearest its angle, the bird's tap);
-        ``note`` says why this arc was chosen."""
-        release = release_point(aim.sling, math.degrees(self.launch_rad), nearest=True)
+        """The shot along this arc (its release point, the bird's tap); ``note`` says why this
+        arc was chosen."""
+        release = self.release
         # by arrival: the tap fires when the flight nears the target, not at a share of the
         # horizontal distance (on a steep lob that is far above the pig)
         tap_ms = first_tap(aim.model, aim.sling, aim.bird, release, self.target.point)
@@ -58,9 +59,9 @@ def direct_arcs(aim: Aim, representation: np.ndarray | None, target: Target) -> 
     """The low and high arcs to ``target`` (none when it is out of the model's reach) with their
     path checks over ``representation`` (every arc free when there is none)."""
     out = []
-    for k, rad in enumerate(aim.model.solve_rad(aim.sling, target.point)):
-        release = release_point(aim.sling, math.degrees(rad), nearest=True)
-        flight = aim.model.flight_from_release(aim.sling, release)
+    for k, arc in enumerate(aimed_releases(aim.model, aim.sling, target.point)):
+        release = (int(arc.release[0]), int(arc.release[1]))
+        flight = aim.model.fly(aim.sling, release)
         if representation is None:
             check = PathCheck(True, None, None, 0.0, {}, 0.0)
         else:
@@ -70,7 +71,7 @@ def direct_arcs(aim: Aim, representation: np.ndarray | None, target: Target) -> 
                 target_type=target.cell if target.kind != "structure" else None,
                 ignore_box=aim.sling,
             )
-        out.append(DirectArc(target, rad, k == 1, check))
+        out.append(DirectArc(target, math.radians(arc.launch_angle_deg), k == 1, check, release))
     return out
 
 

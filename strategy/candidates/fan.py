@@ -21,11 +21,13 @@ from collections.abc import Callable
 import numpy as np
 
 from game.cells import Cell
-from game.launch.aibirds2014 import launch_angle_for_actual, release_point
+from game.launch.aibirds2014 import AIBirds2014
+from game.launch.base import LaunchModel
 from game.plan import ShotPlan
 from game.scene import Scene
 from planner.flight import PixelScene
 from planner.refine import target_mask
+from strategy.launch_physics import planner_flight
 from strategy.own_speed import hit_runs, own_speed_hits
 
 log = logging.getLogger(__name__)
@@ -42,15 +44,18 @@ def fan_plans(
     step_deg: float = FAN_STEP_DEG,
     max_plans: int = 8,
     clock: Callable[[], float] = time.monotonic,
+    model: LaunchModel | None = None,
 ) -> list[ShotPlan]:
-    """Shots whose numeric flight reaches a pig, widest angle run first; ``[]`` if none (or
-    without a sling, pigs or representation). Pigs are tried from the sling outwards, one fan
-    (a fixed count of flights) each, until ``budget_s`` is spent."""
+    """Shots whose numeric flight (``model``'s, default the 2014 one) reaches a pig, widest
+    angle run first; ``[]`` if none (or without a sling, pigs or representation). Pigs are
+    tried from the sling outwards, one fan (a fixed count of flights) each, until ``budget_s``
+    is spent."""
     start = clock()
     rep = scene.representation
     if scene.sling is None or rep is None or not scene.pigs:
         return []
     sling = scene.sling.box
+    flight = planner_flight(model or AIBirds2014(), sling)
     pixels = PixelScene.from_representation(rep)
     angles = np.round(np.arange(FAN_LO_DEG, FAN_HI_DEG + step_deg / 2, step_deg), 4)
     rx = scene.sling.reference_point[0]
@@ -59,12 +64,12 @@ def fan_plans(
         if clock() - start > budget_s:
             break
         mask = target_mask(pixels, (pig.x, pig.y), Cell.PIG)
-        hits = own_speed_hits(pixels, sling, angles, mask)
+        hits = own_speed_hits(pixels, flight, angles, mask)
         for run in hit_runs(angles, hits, step_deg):
             width = run.n * step_deg
-            edges = (launch_angle_for_actual(run.first), launch_angle_for_actual(run.last))
+            edges = (flight.to_launch(run.first), flight.to_launch(run.last))
             plan = ShotPlan.from_release(
-                sling, release_point(sling, launch_angle_for_actual(run.centre), nearest=True),
+                sling, flight.release(flight.to_launch(run.centre)),
                 target=(float(pig.x), float(pig.y)), method="fan",
                 interval_deg=(min(edges), max(edges)),
                 reason=(f"fan search at pig at ({pig.x:.0f}, {pig.y:.0f}): numeric flight hits "

@@ -52,6 +52,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 from game.launch.aibirds2014 import (
+    AIBirds2014,
     TrajectoryModel,
     official_release_points,
     official_tap_ms,
@@ -138,15 +139,17 @@ def naive_shot(
     bird: str | None = None,
     high: bool = False,
     tap: int | None = None,
-    model: TrajectoryModel | None = None,
+    model: LaunchModel | None = None,
     nearest: bool = False,
 ) -> NaiveShot:
-    """The direct shot at ``target`` (screen px) from ``sling`` (x, y, w, h).
+    """The direct shot at ``target`` (screen px) from ``sling`` (x, y, w, h) with ``model``
+    (default the 2014 one).
 
     ``high`` asks for the high arc (the low one is used when there is only one); ``tap`` is the
     tap percentage (default: the middle of the bird's range, see :func:`tap_percent`);
-    ``nearest`` picks the integer release point closest to the angle instead of the official
-    truncation (see :func:`game.launch.aibirds2014.release_point`).
+    ``nearest`` (2014) picks the integer release point closest to the angle instead of the
+    official truncation (see :func:`game.launch.aibirds2014.release_point`); other models shoot
+    their own release points (:meth:`LaunchModel.aim`).
 
     >>> s = naive_shot((179, 262, 18, 73), (560, 330), bird="yellow", tap=60)
     >>> s.release, s.tap_ms, s.high, s.reachable
@@ -154,18 +157,22 @@ def naive_shot(
     """
     model = model or TrajectoryModel()
     tgt = (float(target[0]), float(target[1]))
-    angles = model.solve_rad(sling, tgt)
     pct = tap_percent(bird) if tap is None else int(tap)
-    if not angles:
-        rel = release_point(sling, FALLBACK_ANGLE_DEG, nearest=nearest)
-        reachable, use_high = False, False
-    else:
+    if isinstance(model, AIBirds2014):
+        angles = model.solve_rad(sling, tgt)
         use_high = high and len(angles) > 1
-        rel = release_point(sling, math.degrees(angles[1 if use_high else 0]), nearest=nearest)
-        reachable = True
-    angle = release_angle(sling, rel)
-    tap_ms = model.tap_time_ms(sling, tgt, angle, pct) if pct > 0 else 0
-    return NaiveShot(tgt, angle, rel, use_high, reachable, pct, tap_ms)
+        chosen = math.degrees(angles[1 if use_high else 0]) if angles else FALLBACK_ANGLE_DEG
+        rel = release_point(sling, chosen, nearest=nearest)
+        angle = release_angle(sling, rel)
+        tap_ms = model.tap_time_ms(sling, tgt, angle, pct) if pct > 0 else 0
+        return NaiveShot(tgt, angle, rel, use_high, bool(angles), pct, tap_ms)
+    aims = model.aim(sling, tgt)
+    use_high = high and len(aims) > 1
+    rel = aims[1 if use_high else 0].release if aims else model.release_point(
+        sling, FALLBACK_ANGLE_DEG)
+    tap_ms = model.tap_ms(sling, rel, tgt, pct) if pct > 0 else 0
+    return NaiveShot(tgt, model.release_angle(sling, rel), (int(rel[0]), int(rel[1])), use_high,
+                     bool(aims), pct, max(0, tap_ms))
 
 
 def official_naive_choice(
@@ -186,12 +193,13 @@ def official_naive_choice(
 # -- naive shots as plans ---------------------------------------------------------------------
 def official_naive_plan(aim: Aim, scene: Scene, pigs: list[Target], rng: random.Random
                         ) -> ShotPlan:
-    """The 2014 official naive agent's shot without its memory (no previous target, not a
-    first shot), its random choices drawn from ``rng``: a random pig, the high arc one time in
-    six, a random tap in the bird's range (:class:`OfficialNaive`)."""
+    """The official naive agent's shot (of the game of ``aim.model``) without its memory (no
+    previous target, not a first shot), its random choices drawn from ``rng``: a random pig,
+    the high arc one time in six, a random tap in the bird's range (:class:`OfficialNaive`)."""
     if not pigs:
         return no_pig_plan(aim, scene, nearest=False)
-    agent = OfficialNaive("aibirds2014", model=aim.model)
+    game = aim.model.name if aim.model.name in OFFICIAL_RULES else "aibirds2014"
+    agent = OfficialNaive(game, model=aim.model)
     agent.rng, agent.first_shot = rng, False
     plan = agent.plan(scene)
     aim.note(plan.reason)
@@ -219,7 +227,9 @@ def no_pig_plan(aim: Aim, scene: Scene, *, nearest: bool) -> ShotPlan:
                           nearest=nearest)
         reason = f"no pigs seen: naive shot at the largest structure {box}"
         return aim.plan(target, "naive", shot.release, reason, tap_ms=shot.tap_ms)
-    release = release_point(aim.sling, FALLBACK_ANGLE_DEG, nearest=nearest)
+    release = (release_point(aim.sling, FALLBACK_ANGLE_DEG, nearest=nearest)
+               if isinstance(aim.model, AIBirds2014)
+               else aim.model.release_point(aim.sling, FALLBACK_ANGLE_DEG))
     ground = scene.ground_y if scene.ground_y is not None else aim.sling[1] + aim.sling[3]
     target = Target(0.75 * float(scene.width or 840), float(ground), 1.0, "structure", 0)
     return aim.plan(target, "naive", release, "no pigs and no structures seen: 45° shot")
@@ -387,7 +397,7 @@ class OfficialNaive:
         structure, where the official agent would wait)."""
         choice = self.choose(scene)
         if choice is None:
-            aim = Aim(_sling_box(scene), TrajectoryModel(), scene.bird_on_sling)
+            aim = Aim(_sling_box(scene), self.model or TrajectoryModel(), scene.bird_on_sling)
             return no_pig_plan(aim, scene, nearest=False)
         fx, fy = choice.focus
         rx, ry = choice.release

@@ -9,9 +9,11 @@ Frames: screen pixels (y down); angles degrees CCW from +x, y up (launch angles)
 
 from __future__ import annotations
 
-from game.launch.aibirds2014 import release_point
+from game.launch.aibirds2014 import AIBirds2014
+from game.launch.base import LaunchModel
 from game.plan import ShotPlan
 from game.scene import Scene
+from strategy.launch_physics import shot_release
 
 #: the launch-angle range (degrees) an exploration sweep covers, and how many shots it holds
 SWEEP_LO_DEG = -10.0
@@ -38,12 +40,14 @@ def sweep_angles(n: int = SWEEP_SHOTS, lo: float = SWEEP_LO_DEG, hi: float = SWE
     return out
 
 
-def sweep(scene: Scene, n: int = SWEEP_SHOTS) -> list[ShotPlan]:
-    """One shot per :func:`sweep_angles` angle, aimed (for the record) at the pig nearest the
-    sling; ``[]`` without a sling."""
+def sweep(scene: Scene, n: int = SWEEP_SHOTS, model: LaunchModel | None = None
+          ) -> list[ShotPlan]:
+    """One shot per :func:`sweep_angles` angle (released as ``model``, default the 2014 one,
+    shoots it), aimed (for the record) at the pig nearest the sling; ``[]`` without a sling."""
     if scene.sling is None:
         return []
     sling = scene.sling.box
+    model = model or AIBirds2014()
     rx = scene.sling.reference_point[0]
     target = None
     if scene.pigs:
@@ -51,7 +55,7 @@ def sweep(scene: Scene, n: int = SWEEP_SHOTS) -> list[ShotPlan]:
         target = (float(pig.x), float(pig.y))
     return [
         ShotPlan.from_release(
-            sling, release_point(sling, angle, nearest=True), target=target, method="sweep",
+            sling, shot_release(model, sling, angle), target=target, method="sweep",
             reason=f"exploring: sweep shot {k} at launch {angle:.1f}° (every planned shot missed)")
         for k, angle in enumerate(sweep_angles(n), start=1)
     ]

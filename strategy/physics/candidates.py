@@ -10,7 +10,10 @@ From a scene's settled world (:class:`Targets`, screen px, y down) and the launc
    structure's base, middle and top on its near (left) side, ``round`` — round blocks that can
    roll (their left side);
 4. ``naive`` — the official naive agent's shot at each pig (low arc, the bird's middle tap);
-5. ``sweep`` — launch angles on a coarse lattice.
+5. ``sweep`` — launch angles on a coarse lattice over the whole feasible range
+   (:func:`sweep_angles`: every angle from −85° to 85° whose free flight does not meet the
+   terrain within :data:`SWEEP_MIN_RUN_S` sling scales of the sling — so steep downward shots
+   from a sling on a tower are in, shots into the ground at the sling's foot are out).
 
 For a bird with an ability each aimed shot also comes with taps chosen by **arrival** — the
 moment the model's flight comes within a bird-specific distance of the target (yellow and blue
@@ -20,6 +23,7 @@ tap) are dropped, the first kept; the order above is the priority when the budge
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -44,6 +48,15 @@ NAIVE_TAP_PERCENT = {"BirdYellow": 77, "BirdBlue": 74, "BirdBlack": 79, "BirdWhi
 #: The flight is sampled every this many ms when timing a tap by arrival, up to the limit.
 TAP_SAMPLE_MS = 5.0
 TAP_HORIZON_MS = 12_000.0
+#: The sweep's lattice spans at most these launch angles (degrees) ...
+SWEEP_LIMITS_DEG = (-85.0, 85.0)
+#: ... keeping an angle when its free flight meets no terrain (platforms, the ground) before it
+#: is this many sling scales (s = w + h px) to the right of the sling's reference point: every
+#: steeper shot would hit the same ground at the sling's foot.
+SWEEP_MIN_RUN_S = 1.0
+#: The terrain test samples the free flight every this many ms, up to the horizon.
+SWEEP_SAMPLE_MS = 10.0
+SWEEP_HORIZON_MS = 8_000.0
 
 
 @dataclass(frozen=True)
@@ -80,6 +93,60 @@ def targets_of(world: World, camera: Camera) -> Targets:
             supports.append((0.5 * (b[0] + b[2]), 0.5 * (b[1] + b[3]), 0.5 * (b[2] - b[0])))
     return Targets(tuple(pigs), tuple(tnt), tuple(supports), tuple(_clusters(boxes)),
                    tuple(rounds))
+
+
+def _inside(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """(n,) bool: which of ``points`` (n, 2) lie inside the polygon ``poly`` (m, 2), even-odd."""
+    x, y = points[:, 0][:, None], points[:, 1][:, None]
+    x0, y0 = poly[:, 0][None, :], poly[:, 1][None, :]
+    x1, y1 = np.roll(poly[:, 0], -1)[None, :], np.roll(poly[:, 1], -1)[None, :]
+    spans = (y0 > y) != (y1 > y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cross_x = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
+    return np.asarray((spans & (x < cross_x)).sum(axis=1) % 2 == 1)
+
+
+def terrain_run_px(model: LaunchModel, sling: Sequence[int], release: tuple[int, int],
+                   world: World, camera: Camera) -> float:
+    """How far right of the sling's reference point (screen px) the free flight of ``release``
+    first meets the terrain — the world's platforms or its ground (the bird's centre within its
+    radius of the ground) — or inf when it does not within the screen and the horizon."""
+    flight = model.fly(sling, release)
+    t = np.arange(0.0, SWEEP_HORIZON_MS, SWEEP_SAMPLE_MS)
+    x, y = flight.position(t)
+    keep = (x <= camera.width + 50) & (y <= camera.height + 50)
+    if not keep.all():
+        stop = int(np.argmin(keep))
+        x, y = x[:stop + 1], y[:stop + 1]
+    pts = camera.to_world(np.stack([x, y], axis=1))
+    waiting = world.birds_waiting
+    radius = world.params.bird(waiting[0]).collides_radius if waiting else 0.0
+    hit = pts[:, 1] <= world.ground_y + radius
+    for o in world.objects():
+        if o.kind == "platform":
+            hit |= _inside(pts, np.asarray(o.vertices, dtype=np.float64))
+    if not hit.any():
+        return math.inf
+    return float(x[int(np.argmax(hit))] - model.reference_point(sling)[0])
+
+
+def sweep_angles(model: LaunchModel, sling: Sequence[int], world: World, camera: Camera,
+                 step_deg: float) -> list[float]:
+    """The sweep's launch angles (degrees, ascending): the ``step_deg`` lattice over
+    :data:`SWEEP_LIMITS_DEG` without the angles whose flight meets the terrain within
+    :data:`SWEEP_MIN_RUN_S` sling scales (:func:`terrain_run_px`)."""
+    lo, hi = SWEEP_LIMITS_DEG
+    min_run = SWEEP_MIN_RUN_S * float(sling[2] + sling[3])
+    out = []
+    for angle in np.arange(math.ceil(lo / step_deg) * step_deg, hi + 1e-9, step_deg):
+        rel = model.release_point(sling, float(angle))
+        try:
+            run = terrain_run_px(model, sling, (int(rel[0]), int(rel[1])), world, camera)
+        except LaunchError:
+            continue
+        if run >= min_run:
+            out.append(round(float(angle), 6))
+    return out
 
 
 def _clusters(boxes: list[tuple[float, float, float, float]], gap: float = 3.0
@@ -179,11 +246,11 @@ def _aimed(bag: _Bag, model: LaunchModel, sling: Sequence[int], bird: str, kind:
 
 def candidates(model: LaunchModel, sling: Sequence[int], bird: str, targets: Targets, *,
                rebound: Sequence[tuple[float, float, tuple[float, float]]] = (),
-               sweep_step_deg: float = 2.5, sweep_range: tuple[float, float] = (-15.0, 80.0)
-               ) -> list[Candidate]:
+               sweep: Sequence[float] = ()) -> list[Candidate]:
     """Every candidate for ``bird`` ("BirdRed", …) in priority order (module docstring).
 
-    ``rebound``: the planner's intervals as (lo, hi) launch degrees and the target (px)."""
+    ``rebound``: the planner's intervals as (lo, hi) launch degrees and the target (px);
+    ``sweep``: the sweep's launch angles (degrees; :func:`sweep_angles`)."""
     bag = _Bag()
     for lo, hi, target in rebound:
         w = hi - lo
@@ -218,8 +285,7 @@ def candidates(model: LaunchModel, sling: Sequence[int], bird: str, targets: Tar
             tap = model.tap_ms(sling, rel, (x, y), pct) if pct else 0
             bag.add(Candidate(rel, tap, "naive", (x, y), f"the naive shot at the pig at "
                               f"({x:.0f}, {y:.0f})"))
-    lo, hi = sweep_range
-    for angle in np.arange(lo, hi + 1e-9, sweep_step_deg):
+    for angle in sweep:
         rel = model.release_point(sling, float(angle))
         bag.add(Candidate((int(rel[0]), int(rel[1])), 0, "sweep", None,
                           f"sweep at launch {float(angle):.1f}°"))

@@ -24,7 +24,7 @@ from typing import Any
 from game.launch.base import LaunchModel
 from simulator.levels import Level
 from simulator.world import World
-from strategy.physics.candidates import candidates, targets_of
+from strategy.physics.candidates import candidates, sweep_angles, targets_of
 from strategy.physics.rollout import DEFAULT_RANGES, Candidate, Outcome, Ranges, Rollouts
 from strategy.physics.sight import Sight
 from strategy.physics.truth import level_now
@@ -33,6 +33,8 @@ log = logging.getLogger(__name__)
 
 #: A worker that does not answer one batch within this many seconds is replaced (safety net).
 WORKER_TIMEOUT_S = 60.0
+#: The look-ahead's sweep of the next bird's launch angles: a coarse step (degrees).
+LOOKAHEAD_SWEEP_STEP_DEG = 10.0
 
 
 def _worker(conn: Connection) -> None:
@@ -128,7 +130,8 @@ class Job:
         roll = Rollouts(sight, model, seed=self.seed)
         world = roll.world(0)[0]
         cands = candidates(model, sight.sling, sight.bird, targets_of(world, sight.camera),
-                           sweep_step_deg=10.0)[:n]
+                           sweep=sweep_angles(model, sight.sling, world, sight.camera,
+                                              LOOKAHEAD_SWEEP_STEP_DEG))[:n]
         return max((roll.fly(c, 0).value for c in cands), default=0.0)
 
 

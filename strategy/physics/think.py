@@ -23,7 +23,8 @@
    best position wins.
 5. **Avoid and learn.** Shots that missed on this scene with this bird are passed as ``avoid``
    and not chosen again; :meth:`PhysicsChooser.learn` refits the launch model to the last
-   flight's observed trail (the part before its first contact), per level and bird type.
+   flight's observed trail (the part before its first contact), per level and bird type
+   (:func:`refit`: the speed the rollouts fly, under either model).
 
 Frames: screen px (y down) for plans and candidates; launch angles degrees CCW, y up.
 """
@@ -33,16 +34,17 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
-from game.launch.aibirds2014 import AIBirds2014, launch_angle_for_actual
 from game.launch.base import LaunchError, LaunchModel
+from game.launch.sciencebirds import ScienceBirds
 from game.plan import CandidateSummary, Prediction, ShotPlan
 from game.scene import Scene
 from simulator.perturb import ROBUST_PHYSICS, ROBUST_SHIFT_PX, ROBUST_SPEED
 from strategy.aim import Aim
 from strategy.candidates.rebound import rebound_intervals
-from strategy.physics.candidates import candidates, nudged, targets_of
+from strategy.launch_physics import planner_flight
+from strategy.physics.candidates import candidates, nudged, sweep_angles, targets_of
 from strategy.physics.pool import Job, RolloutPool
 from strategy.physics.rollout import Candidate, Outcome
 from strategy.physics.sight import Sight
@@ -54,9 +56,9 @@ SAFETY_FACTOR = 1.8
 #: wins, and the refinement); the rest for the robust pass and the look-ahead.
 NOMINAL_SHARE = 0.5
 SEARCH_SHARE = 0.25
-#: The coarse sweep of launch angles (degrees).
+#: The coarse sweep's step (launch degrees) over the feasible range
+#: (:func:`strategy.physics.candidates.sweep_angles`).
 SWEEP_STEP_DEG = 2.5
-SWEEP_RANGE = (-20.0, 85.0)
 #: Estimated core-seconds of one rollout: a fixed part and a part per body (measured on the
 #: shared levels, see docs/strategy.md); only the count it gives matters, never the clock.
 COST_FIXED_S = 0.03
@@ -65,6 +67,10 @@ COST_PER_BODY_S = 0.0009
 ROLLOUT_SHARE = 0.65
 #: Rebound searches for at most this many pigs (each bounded by the planner's expansions).
 MAX_REBOUND_TARGETS = 2
+#: The planner's robust core (degrees) when the physics judges its intervals: the rollouts
+#: (margins, perturbed worlds) judge robustness, the planner only says where to look — its
+#: default 0.5° drops the narrower windows (btc_03/04 under Science Birds: 0.3–1° wide).
+REBOUND_CORE_DEG = 0.1
 #: Refinement offsets around the best nominal shots (launch degrees).
 REFINE_OFFSETS = (-0.6, -0.25, 0.25, 0.6)
 #: Look-ahead: the next bird's candidates per followed shot, and the weight of its value.
@@ -189,10 +195,12 @@ class PhysicsChooser:
         self.pool.close()
 
     # --- learning ---------------------------------------------------------------------------
-    def learn(self, level: int, plan: ShotPlan, trail_px: Sequence[tuple[float, float]]
-              ) -> str | None:
+    def learn(self, level: int, plan: ShotPlan, trail_px: Sequence[tuple[float, float]],
+              ppu: float | None = None) -> str | None:
         """Refit the model of (level, bird) to the observed flight of ``plan`` (screen px),
-        cut at the predicted first contact; a line for the log, or None when nothing changed."""
+        cut at the predicted first contact; a line for the log, or None when nothing changed.
+        ``ppu`` the scene's px per world unit where known (a Sight's camera): see
+        :func:`refit`."""
         pred = plan.predicted
         if plan.bird is None or pred is None or len(trail_px) < 6:
             return None
@@ -207,7 +215,7 @@ class PhysicsChooser:
         model = self._model(level, plan.bird)
         sling = _sling_of(plan)
         try:
-            tuned = model.calibrate(free, sling, plan.release)
+            tuned = refit(model, free, sling, plan.release, ppu)
             before = model.trail_error(free, sling, plan.release)
             after = tuned.trail_error(free, sling, plan.release)
         except (LaunchError, ValueError, ZeroDivisionError):
@@ -239,8 +247,8 @@ class PhysicsChooser:
                    avoid)
         log: list[str] = []
         rebound = self._rebound(scene, sight, model, log)
-        cands = candidates(model, sight.sling, sight.bird, targets, rebound=rebound,
-                           sweep_step_deg=SWEEP_STEP_DEG, sweep_range=SWEEP_RANGE)
+        sweep = sweep_angles(model, sight.sling, nominal_world, sight.camera, SWEEP_STEP_DEG)
+        cands = candidates(model, sight.sling, sight.bird, targets, rebound=rebound, sweep=sweep)
         run.fly(_nominal_order(cands), int(run.budget * NOMINAL_SHARE))
         log.append(f"{len(cands)} candidates, {len(run.scored)} flown (budget {run.budget} "
                    f"rollouts)")
@@ -280,15 +288,16 @@ class PhysicsChooser:
                  ) -> list[tuple[float, float, tuple[float, float]]]:
         """The rebound planner's intervals (launch degrees) at the first pigs of the scene."""
         rep = scene.representation
-        if rep is None or scene.sling is None or model.name != "aibirds2014":
+        if rep is None or scene.sling is None:
             return []
-        aim = Aim(sight.sling, _model_2014(model), scene.bird_on_sling)
+        aim = Aim(sight.sling, model, scene.bird_on_sling)
         pigs = pig_targets(scene)[:MAX_REBOUND_TARGETS]
-        found = rebound_intervals(aim, rep, pigs)
+        found = rebound_intervals(aim, rep, pigs, core_deg=REBOUND_CORE_DEG, qualitative=True)
         log.extend(aim.log)
+        flight = planner_flight(model, sight.sling)
         out = []
         for (lo, hi), target in found:
-            a, b = launch_angle_for_actual(lo), launch_angle_for_actual(hi)
+            a, b = flight.to_launch(lo), flight.to_launch(hi)
             out.append((min(a, b), max(a, b), target.point))
         return out
 
@@ -313,6 +322,30 @@ class PhysicsChooser:
             best.append((_quantile(s, self.config.quantile) + LOOKAHEAD_WEIGHT * follow, s))
         best.sort(key=lambda t: t[0], reverse=True)
         return [s for _, s in best], used
+
+
+#: Science Birds speed refit: factors of the model's launch speed tried (a grid, counted work).
+SPEED_FIT_FACTORS = tuple(round(0.9 + 0.005 * i, 3) for i in range(41))
+
+
+def refit(model: LaunchModel, trail: Sequence[tuple[float, float]], sling: Sequence[int],
+          release: tuple[int, int], ppu: float | None = None) -> LaunchModel:
+    """The model refitted to an observed free flight (screen px) of ``release``.
+
+    The 2014 model's own calibration (the official ``adjustTrajectory``) refits its speed
+    factor, which the rollouts fly. Science Birds' own calibration refits the px scale, which
+    the rollouts do not use (they fly in world units through the level's camera): where the
+    scene's ``ppu`` is known the px scale is fixed to it and the launch **speed** refitted
+    instead — the factor of :data:`SPEED_FIT_FACTORS` (0.9–1.1) whose flight lies closest to
+    the trail — so that a game launching a few per cent faster or slower (a served
+    perturbation, another build) is flown that way in the next rollouts.
+    """
+    if not isinstance(model, ScienceBirds) or ppu is None:
+        return model.calibrate(trail, sling, release)
+    base = replace(model, px_per_unit=float(ppu))
+    best = min(SPEED_FIT_FACTORS, key=lambda k: replace(base, speed=model.speed * k)
+               .trail_error(trail, sling, release))
+    return replace(base, speed=model.speed * best)
 
 
 def _quantile(s: _Scored, q: float) -> float:
@@ -418,11 +451,6 @@ def _sling_of(plan: ShotPlan) -> tuple[int, int, int, int]:
     if plan.sling is None:
         raise LaunchError("expected a plan that knows its sling box")
     return plan.sling
-
-
-def _model_2014(model: LaunchModel) -> AIBirds2014:
-    """The 2014 model the rebound planner's physics speaks (this one if it is one)."""
-    return model if isinstance(model, AIBirds2014) else AIBirds2014()
 
 
 def bird_name(level_bird: str) -> str:
