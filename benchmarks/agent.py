@@ -22,14 +22,28 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing as mp
 import os
 import re
+import resource
 import statistics
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+from agent.config import PlayConfig
+from agent.observe import SeenWorld
+from agent.session import play_round
+from game.scene import Scene
+from protocol.local import LocalClient
+from simulator.backend import SimulatorBackend
+from simulator.levels import bundled_level_paths
+from strategy.physics.sight import Sight, WorldSource
+from strategy.physics.think import ThinkConfig
+from strategy.physics.truth import oracle_sight
+from strategy.policy import make_policy
 
 SETS = ("bundled", "shared", "phyq")
 
@@ -94,7 +108,6 @@ def _shared() -> Path:
 def level_paths(name: str, pattern: str) -> list[Path]:
     """The level files of set ``name`` matching ``pattern``, sorted."""
     if name == "bundled":
-        from simulator.levels import bundled_level_paths
         paths = [Path(p) for p in bundled_level_paths()]
     elif name == "shared":
         paths = sorted((_shared() / "levels").glob("*.xml"))
@@ -106,7 +119,6 @@ def level_paths(name: str, pattern: str) -> list[Path]:
 
 
 def _peak_mb() -> float:
-    import resource
     own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     return round(max(own, kids) / 1024.0, 1)
@@ -114,18 +126,6 @@ def _peak_mb() -> float:
 
 def play_job(job: Job) -> dict[str, Any]:
     """Play one level once (a worker process's task); its figures as a dict."""
-    # imported here, not at the top: `cornershot --help` imports every bench module
-    from agent.config import PlayConfig
-    from agent.observe import SeenWorld
-    from agent.session import play_round
-    from game.scene import Scene
-    from protocol.local import LocalClient
-    from simulator.backend import SimulatorBackend
-    from strategy.physics.sight import Sight, WorldSource
-    from strategy.physics.think import ThinkConfig
-    from strategy.physics.truth import oracle_sight
-    from strategy.policy import make_policy
-
     # a seed per level: the server draws level k's perturbation from (seed, k)
     backend = SimulatorBackend([job.path], perturb=job.perturb,
                                seed=job.seed * 100_003 + job.index, launch_model=job.launch_model)
@@ -227,7 +227,6 @@ def run(args: argparse.Namespace) -> int:
     if args.jobs <= 1:
         rows = [play_job(j) for j in jobs]
     else:
-        import multiprocessing as mp
         with ProcessPoolExecutor(args.jobs, mp_context=mp.get_context("spawn")) as pool:
             rows = list(pool.map(play_job, jobs))
     wall = time.monotonic() - start

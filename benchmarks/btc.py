@@ -23,13 +23,19 @@ import platform
 import time
 from pathlib import Path
 
+import numpy as np
+from PIL import Image, ImageDraw
+
+from game.cli_support import UsageError, add_alias, output_dir_type, shared_path, track
+
 # The game model of these scenes is the planner's default (planner.defaults: the launch speed
 # follows the AIBirds table, the scenes' velocity being that of table speed 2.763, each run of
-# hits keeps its 0.5° core). planner.defaults imports nothing; the planner itself (numpy,
-# OpenCV: 110 ms) is imported in the functions, since every `cornershot` start imports this
-# module to build its parser.
-from game.cli_support import UsageError, add_alias, output_dir_type, shared_path, track
+# hits keeps its 0.5° core).
 from planner.defaults import CORE_DEG, MAX_EXPANSIONS, SPEED_REF
+from planner.flight import PixelScene
+from planner.rebound import SearchParams, plan_rebounds
+from planner.refine import fly_fan_profiled, robust_core, runs_to_intervals, target_mask
+from planner.zones import load_representation
 
 #: published figure for the authors' implementation on the same scenes (scenes' README)
 REFERENCE_US_PER_EXPANSION = 230.0
@@ -118,11 +124,6 @@ def scan_baseline(rep, scene: dict, step_deg: float = 0.05, *, speed_ref: float 
     """Every launch angle in [−89°, 89°] at ``step_deg``, flown numerically (the planner's
     flight model: bird disc, robust core, speed profile — the same rules as the refinement):
     (intervals, seconds, angles flown)."""
-    import numpy as np
-
-    from planner.flight import PixelScene
-    from planner.refine import fly_fan_profiled, robust_core, runs_to_intervals, target_mask
-
     t0 = time.monotonic()
     ps = PixelScene.from_representation(rep)
     mask = target_mask(ps, scene["target"], 9)
@@ -137,9 +138,6 @@ def scan_baseline(rep, scene: dict, step_deg: float = 0.05, *, speed_ref: float 
 
 
 def run(args: argparse.Namespace) -> int:
-    from planner.rebound import SearchParams, plan_rebounds
-    from planner.zones import load_representation
-
     cfg_path = args.scenes / "scenes.json"
     if not cfg_path.is_file():
         raise UsageError(f"--scenes: no scenes.json in {args.scenes}",
@@ -304,8 +302,6 @@ def markdown(rows, summary, machine, max_exp) -> str:
 def draw_figure(rows, edges, modes, names, path: Path) -> None:
     """Figures 6–7 of the paper as grouped bars: share solved per edge length (per mode), and
     precision and recall per scene and edge length (refined mode, qualitative if absent)."""
-    from PIL import Image, ImageDraw
-
     colours = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
                (140, 86, 75)]
     w, ph = 1000, 230

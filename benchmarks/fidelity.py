@@ -45,11 +45,11 @@ from pathlib import Path
 from typing import Any
 
 from game.cli_support import UsageError, shared_path, track
-
-# The simulator is imported where it is used: every ``cornershot`` command loads this module
-# to register ``bench fidelity``, and the simulator's imports would double its start-up time.
 from game.launch.sciencebirds import ScienceBirds, organisers_release_points, organisers_tap_ms
 from protocol.backend import Shot
+from protocol.gamestate import GameState
+from simulator.backend import SimulatorBackend
+from simulator.levels import load_level
 
 #: Tap percentage ranges (inclusive) per bird kind, None: no tap (Pig Shooter).
 TAP_RANGES: dict[str, tuple[int, int] | None] = {
@@ -156,10 +156,6 @@ def _shot(rng: random.Random, sling: tuple[int, int, int, int], pigs: list,
 def play(job: tuple[str, int, str, int, int, str, float | None]) -> dict[str, Any]:
     """One attempt: (level path, seed, launch model, width, height, planner, SB speed) → the
     outcome."""
-    from protocol.gamestate import GameState
-    from simulator.backend import SimulatorBackend
-    from simulator.levels import load_level
-
     path, seed, model, width, height, planner, speed = job
     level = load_level(path)
     launch: str | ScienceBirds = model

@@ -22,6 +22,8 @@ from typing import Any
 import numpy as np
 
 from game.launch import MODEL_NAMES, get_model
+from simulator.backend import SimulatorBackend
+from simulator.levels import parse_level
 
 EMPTY = """<Level width="2"><Camera x="0" y="{cy}" minWidth="20" maxWidth="{mw}">
 <Birds><Bird type="BirdRed"/></Birds><Slingshot x="{sx}" y="-2.5"><GameObjects>
@@ -59,10 +61,6 @@ def _miss(backend: Any, release: tuple[int, int], target: tuple[int, int]) -> fl
 
 
 def _pair(setup: tuple, aiming: str, game: str, step: int) -> dict:
-    # imported here: every ``cornershot`` command loads this module to register the bench
-    from simulator.backend import SimulatorBackend
-    from simulator.levels import parse_level
-
     name, width, height, cy, mw, sx = setup
     level = parse_level(EMPTY.format(cy=cy, mw=mw, sx=sx))
     backend = SimulatorBackend([level], width=width, height=height, launch_model=game)

@@ -34,7 +34,7 @@ import numpy as np
 from game.cli_support import UsageError, existing_path, shared_path, track
 from game.scene import Scene
 from simulator.backend import SimulatorBackend, settle
-from simulator.levels import Level, bundled_level_paths, load_level
+from simulator.levels import Level, bundled_level_paths, load_level, load_levels
 from simulator.reconstruct import (
     Reconstruction,
     reconstruct_ground_truth,
@@ -125,7 +125,6 @@ def agreement(level: Level, rebuilt: Level, angles: list[float]) -> int:
 def _levels(args: argparse.Namespace) -> dict[str, list[Level]]:
     logging.getLogger("simulator.levels").setLevel(logging.ERROR)
     if args.levels:
-        from simulator.levels import load_levels
         return {"given": load_levels(args.levels)}
     sets = {"bundled": [load_level(p) for p in bundled_level_paths()]}
     shared = shared_path() / "levels"

@@ -33,7 +33,11 @@ import time
 from pathlib import Path
 from typing import Any
 
+from agent.config import PlayConfig
+from agent.connection import Backoff
+from agent.session import bundled_levels, play_round, simulator_server
 from game.cli_support import add_alias, track
+from protocol.client import AgentClient
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -129,8 +133,6 @@ def _kill_resume(args: argparse.Namespace, before: str | None = None) -> dict[st
 
 
 def _kill_resume_in(args: argparse.Namespace, out: Path, cwd: str | None) -> dict[str, Any]:
-    from agent.session import bundled_levels, simulator_server
-
     rng = random.Random(args.seed)
     torn = killed = 0
     start = time.monotonic()
@@ -165,8 +167,6 @@ def _second_run(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _second_run_in(out: Path) -> dict[str, Any]:
-    from agent.session import bundled_levels, simulator_server
-
     with simulator_server(bundled_levels()) as server:  # all of them: the first run lasts
         port = server.address[1]
         first = subprocess.Popen(_play_cmd(port, out), stdout=subprocess.DEVNULL,
@@ -223,11 +223,6 @@ class _Mute:
 
 
 def _dead_server(budget: float | None, levels: int) -> dict[str, Any]:
-    from agent.config import PlayConfig
-    from agent.connection import Backoff
-    from agent.session import play_round
-    from protocol.client import AgentClient
-
     mute = _Mute(levels)
     try:
         host, port = mute.address[0], int(mute.address[1])

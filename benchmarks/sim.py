@@ -25,7 +25,20 @@ import time
 from dataclasses import replace
 from typing import Any
 
+import numpy as np
+
+from game.camera import sling_box
 from game.cli_support import existing_path, shared_path
+from game.launch.aibirds2014 import reference_point
+from protocol.backend import Shot
+from simulator.backend import SHOT_LIMIT_S, launch_bird, settle
+from simulator.groundtruth import ground_truth_json
+from simulator.launch import plan_launch, resolve_model
+from simulator.levels import LevelError, bundled_level_paths, load_level, load_levels, parse_level
+from simulator.params import PhysicsParams
+from simulator.render import render
+from simulator.view import camera_for, view_of
+from simulator.world import World
 
 EMPTY = """<Level width="2"><Camera x="0" y="2" minWidth="20" maxWidth="30">
 <Birds><Bird type="BirdRed"/></Birds><Slingshot x="-8" y="-2.5"><GameObjects>
@@ -44,9 +57,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _default_levels() -> list:
-
-    from simulator.levels import bundled_level_paths, load_level
-
     levels = [load_level(p) for p in bundled_level_paths()]
     extra = shared_path() / "levels" / "sb038_given_level-00.xml"
     if extra.is_file():
@@ -57,14 +67,6 @@ def _default_levels() -> list:
 def _shot_rate(level, angle: float, repeat: int, model=None,
                params=None) -> tuple[float, float, float]:
     """(simulated s, wall s, sim× real time) of one shot until stable, best of ``repeat``."""
-    from game.camera import sling_box
-    from game.launch.aibirds2014 import reference_point
-    from protocol.backend import Shot
-    from simulator.backend import SHOT_LIMIT_S, launch_bird, settle
-    from simulator.launch import plan_launch, resolve_model
-    from simulator.view import camera_for
-    from simulator.world import World
-
     chosen = resolve_model(model)
     best = None
     for _ in range(max(1, repeat)):
@@ -88,8 +90,6 @@ def _shot_rate(level, angle: float, repeat: int, model=None,
 
 def _loader_s() -> dict:
     """Seconds to refuse a 1 MB hostile level text, and to parse a real level (same run)."""
-    from simulator.levels import LevelError, bundled_level_paths, parse_level
-
     n = 1_000_000 // 3
     hostile = "<Level " + " " * n + "\n" + "a" * n + '="' + "<!--" * 8 + "b" * n
     t0 = time.perf_counter()
@@ -110,9 +110,6 @@ def _loader_s() -> dict:
 def _baseline_rate(steps: int = 400, repeat: int = 3) -> float:
     """Simulated seconds per wall second of an empty world (one far pig) with one bird in
     flight, best of ``repeat``."""
-    from simulator.levels import parse_level
-    from simulator.world import World
-
     best = 0.0
     for _ in range(repeat):
         world = World(parse_level(EMPTY))
@@ -125,14 +122,6 @@ def _baseline_rate(steps: int = 400, repeat: int = 3) -> float:
 
 
 def _frame_ms(level, frames: int) -> dict:
-    import numpy as np
-
-    from simulator.backend import settle
-    from simulator.groundtruth import ground_truth_json
-    from simulator.render import render
-    from simulator.view import view_of
-    from simulator.world import World
-
     world = World(level)
     settle(world)
     render(world)  # warm the background cache
@@ -154,12 +143,8 @@ def _frame_ms(level, frames: int) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from simulator.levels import load_levels
-
     levels = load_levels(args.levels) if args.levels else _default_levels()
     levels = [replace(lv, birds=("BirdRed",) * len(lv.birds)) for lv in levels]
-    from simulator.params import PhysicsParams
-
     base = _baseline_rate(repeat=max(1, args.repeat))
     fixed = PhysicsParams(max_substeps=PhysicsParams().substeps)
     rows: list[dict[str, Any]] = []

@@ -34,7 +34,25 @@ import zlib
 from pathlib import Path
 from typing import Any
 
+import cv2
+import numpy as np
+
+from benchmarks.official_vision import (
+    naive_shot,
+    official_bird_on_sling,
+    official_pigs,
+    official_sling,
+)
+from benchmarks.vision_crops import crop_record
+from benchmarks.vision_trail import print_report as print_trail
+from benchmarks.vision_trail import trail_report
 from game.cli_support import UsageError, shared_path
+from protocol.backend import Shot
+from simulator.backend import SimulatorBackend
+from simulator.groundtruth import ground_truth_json
+from simulator.levels import bundled_level_paths
+from vision.colours import build_lut
+from vision.pipeline import analyse
 
 BIRD_NAMES = {"RedBird": "red", "YellowBird": "yellow", "BlueBird": "blue",
               "BlackBird": "black", "WhiteBird": "white"}
@@ -130,9 +148,6 @@ class Tally:
 def _shared_items(folder: Path):
     """(record, image) pairs of the screenshots in ``folder`` (truth.json + PNGs), with the
     PNG decode time."""
-    import cv2
-    import numpy as np
-
     for record in json.loads((folder / "truth.json").read_text())["images"]:
         path = folder / record["file"]
         if not path.is_file():
@@ -149,11 +164,6 @@ def _shared_items(folder: Path):
 
 def _crop_items(folder: Path):
     """Every real screenshot with hard pigs and TNT crates set on it (seeded)."""
-    import numpy as np
-
-    from benchmarks.vision_crops import crop_record
-    from vision.pipeline import analyse
-
     rng = np.random.default_rng(15)
     for record, image in _shared_items(folder):
         ground = analyse(image).ground_y or 384
@@ -162,8 +172,6 @@ def _crop_items(folder: Path):
 
 def _truth_of_view(view) -> dict[str, Any]:
     """The screenshot truth of a simulator view (sling box, pigs, TNT, birds)."""
-    from simulator.groundtruth import ground_truth_json
-
     truth: dict[str, Any] = {"pigs_xy": [], "tnt_xy": [], "birds": {}, "sim_bird": None}
     for f in json.loads(ground_truth_json(view))[0]["features"]:
         props = f.get("properties", {})
@@ -188,8 +196,6 @@ def _truth_of_view(view) -> dict[str, Any]:
 
 def _simulator_items(level_paths: list[Path], sizes=((840, 480), (640, 480))):
     """(record, image) pairs rendered by the simulator at rest, with its exact truth."""
-    from simulator.backend import SimulatorBackend
-
     for path in level_paths:
         for width, height in sizes:
             backend = SimulatorBackend([path], width=width, height=height)
@@ -217,8 +223,6 @@ def _score_tnt(t: Tally, found: list, truth: dict[str, Any], miss: list[str]) ->
 
 
 def _score_official(t: Tally, image, truth: dict[str, Any], bird: str | None) -> None:
-    from benchmarks.official_vision import official_bird_on_sling, official_pigs, official_sling
-
     tb = truth.get("sling_box")
     if tb is not None:
         box = official_sling(image)
@@ -275,8 +279,6 @@ def _score(t: Tally, record: dict[str, Any], image, scene) -> list[str]:
 
 
 def _evaluate(items, split_fn, acc: dict[str, Tally]) -> None:
-    from vision.pipeline import analyse
-
     for record, image in items:
         t0 = time.perf_counter()
         scene = analyse(image)
@@ -292,8 +294,6 @@ def _evaluate(items, split_fn, acc: dict[str, Tally]) -> None:
 
 
 def _summary(t: Tally) -> dict[str, Any]:
-    import numpy as np
-
     ms = np.array(t.ms or [0.0])
     pig_p, pig_r = t.pr("pig_tp", "pig_fp", "pig_fn")
     tnt_p, tnt_r = t.pr("tnt_tp", "tnt_fp", "tnt_fn")
@@ -322,12 +322,6 @@ def _summary(t: Tally) -> dict[str, Any]:
 def naive_agent(levels: list[Path], shots: int = 3) -> dict[str, int]:
     """The official naive agent's decisions on each level (fresh, ``shots`` shots): how many
     levels it saw a sling and a pig on, shots launched, pigs killed, levels won."""
-    import numpy as np
-
-    from benchmarks.official_vision import naive_shot
-    from protocol.backend import Shot
-    from simulator.backend import SimulatorBackend
-
     rng = np.random.default_rng(2014)
     out = {"levels": len(levels), "saw_pigs": 0, "shots": 0, "pigs": 0, "killed": 0, "won": 0}
     for path in levels:
@@ -348,16 +342,6 @@ def naive_agent(levels: list[Path], shots: int = 3) -> dict[str, int]:
 
 
 def run(args: argparse.Namespace) -> int:
-    # heavy imports here, not at the top: `cornershot` imports every bench module to build
-    # its argument parser, and the CLI must start fast
-    import numpy as np
-
-    from benchmarks.vision_trail import print_report as print_trail
-    from benchmarks.vision_trail import trail_report
-    from simulator.levels import bundled_level_paths
-    from vision.colours import build_lut
-    from vision.pipeline import analyse
-
     folder = Path(args.screenshots)
     if not (folder / "truth.json").is_file():
         raise UsageError(f"--screenshots: no truth.json in {folder}",

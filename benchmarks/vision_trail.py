@@ -34,6 +34,17 @@ from typing import Any
 
 import numpy as np
 
+from agent.config import PlayConfig
+from agent.session import bundled_levels, play_round
+from protocol.local import LocalClient
+from simulator.backend import SimulatorBackend
+from simulator.levels import bundled_level_paths, load_levels
+from vision.hud import find_hud
+from vision.image_io import read_rgb
+from vision.layout import scene_mask
+from vision.pipeline import analyse
+from vision.trail import MIN_DOTS, find_trail
+
 ANGLES = (20.0, 45.0, 70.0)
 SIZES = ((840, 480), (640, 480))
 MODELS = ("sciencebirds", "aibirds2014")
@@ -62,10 +73,6 @@ def _timed(fn: Any, repeat: int = 3) -> tuple[Any, float]:
 
 def _trail_ms(image: np.ndarray, scene: Any) -> float:
     """find_trail alone, with the arguments the pipeline gives it."""
-    from vision.hud import find_hud
-    from vision.layout import scene_mask
-    from vision.trail import find_trail
-
     if scene.sling is None:
         return 0.0
     mask = scene_mask(image.shape[0], image.shape[1], find_hud(image))
@@ -99,10 +106,6 @@ def _nearest(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _shots() -> Iterator[tuple[str, Any, np.ndarray, np.ndarray, np.ndarray]]:
     """(label, scene, image, all dots, free dots) per simulated shot, and (label, scene,
     image, empty, empty) for each level's screenshot before its first shot."""
-    from simulator.backend import SimulatorBackend
-    from simulator.levels import bundled_level_paths
-    from vision.pipeline import analyse
-
     for path in bundled_level_paths():
         for width, height in SIZES:
             fresh = SimulatorBackend([path], width=width, height=height).screenshot()
@@ -121,8 +124,6 @@ def _shots() -> Iterator[tuple[str, Any, np.ndarray, np.ndarray, np.ndarray]]:
 
 def simulated() -> dict[str, Any]:
     """The simulated block (module docstring)."""
-    from vision.pipeline import analyse
-
     recalls, errors, trail_ms, pipe_ms = [], [], [], []
     true_n = hit_n = found_n = good_n = false_trails = fresh = 0
     low: list[str] = []
@@ -166,10 +167,6 @@ def _times(trail_ms: list[float], pipe_ms: list[float]) -> dict[str, float]:
 
 def real(folder: Path) -> dict[str, Any]:
     """The real block (module docstring)."""
-    from vision.image_io import read_rgb
-    from vision.pipeline import analyse
-    from vision.trail import MIN_DOTS
-
     records = json.loads((folder / "truth.json").read_text())["images"]
     shown = found = before = false = 0
     lengths, trail_ms, pipe_ms = [], [], []
@@ -197,12 +194,6 @@ def real(folder: Path) -> dict[str, Any]:
 
 def model_pick() -> dict[str, Any]:
     """The model-pick block (module docstring)."""
-    from agent.config import PlayConfig
-    from agent.session import bundled_levels, play_round
-    from protocol.local import LocalClient
-    from simulator.backend import SimulatorBackend
-    from simulator.levels import load_levels
-
     levels = load_levels(bundled_levels("btc_0[12]*.xml"))
     out: dict[str, Any] = {}
     def game(model: str) -> Callable[[], SimulatorBackend]:

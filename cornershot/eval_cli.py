@@ -84,7 +84,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _eval(args: argparse.Namespace) -> int:
-    # imported here: the evaluation pulls in the whole agent (see the module docstring)
+    # imported here: the evaluation pulls in the whole agent (414 ms measured, against ~75 ms
+    # for the whole `cornershot` parser; see the module docstring)
     from agent.session import stop_on_signals
     from cornershot.eval.executors import make_executor
     from cornershot.eval.report import read_published

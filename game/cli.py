@@ -7,7 +7,8 @@ angles degrees CCW from +x, y up), the low solution first. ``--model sciencebird
 Science Birds model (its reference point is the bird's rest point, not rounded; ``--ppu`` fixes
 its px per world unit). Bad input (a malformed box, a tap percentage outside 0–100) is one line
 on stderr and exit status 2; a target out of reach (no shot) exit status 1. The launch models
-are imported inside the handler so that ``cornershot --help`` starts fast.
+are imported inside the functions so that ``cornershot --help`` starts fast (they load numpy:
+95 ms measured, against ~75 ms for the whole parser).
 """
 
 from __future__ import annotations

@@ -265,8 +265,8 @@ def progress(total: int | None = None, *, desc: str, unit: str = "it") -> Iterat
     if not bars_enabled():
         yield _NoBar()
         return
-    # tqdm is imported here, not at the top: 45 ms measured (-X importtime) that every
-    # command without a bar would pay at start-up
+    # tqdm is imported here (and in say, _Handler.emit), not at the top: 4 ms measured, 5 % of
+    # the start-up of every command, most of which never show a bar
     from tqdm import tqdm
 
     with tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, leave=False,

@@ -92,8 +92,8 @@ def register_plan(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _plan(args: argparse.Namespace) -> int:
-    # Imported here, not at the top: planner.rebound loads numpy and OpenCV (110 ms measured
-    # with -X importtime, against 6 ms for this module), which every other command would pay.
+    # Imported here, not at the top: planner.rebound loads numpy and OpenCV (159 ms measured,
+    # against ~75 ms for the whole `cornershot` parser), which every other command would pay.
     from planner.rebound import PlanError, SearchParams, plan_rebounds
     from planner.zones import RepresentationError, load_representation
 

@@ -16,8 +16,10 @@
 Both take ``--launch-model aibirds2014|sciencebirds`` (how birds are launched; default
 :data:`simulator.launch.DEFAULT_LAUNCH_MODEL`) and ``--size WxH`` (840x480, or 640x480 as the
 SAIL-ON and Phy-Q builds). A level that cannot be read, a missing file or an output that
-cannot be written is one line (naming file:line for a broken level) and exit status 2. Heavy
-modules are imported inside the handlers so that ``cornershot --help`` stays fast.
+cannot be written is one line (naming file:line for a broken level) and exit status 2. The
+simulator is imported inside the handlers so that ``cornershot --help`` stays fast (numpy,
+pymunk, cv2, Pillow: 229 ms measured, against ~75 ms for the whole parser; the level parser
+alone 10 ms).
 """
 
 from __future__ import annotations

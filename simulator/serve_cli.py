@@ -115,8 +115,9 @@ def _check(args: argparse.Namespace) -> str | None:
 
 
 def serve(args: argparse.Namespace) -> int:
-    # Imported here, not at the top: simulator.backend pulls in pymunk and cv2 (0.34 s
-    # measured), which every other ``cornershot`` command would pay at start-up.
+    # Imported here (and in the factories), not at the top: the protocol server and the
+    # simulator (numpy, pymunk, cv2) add 214 ms measured to the ~75 ms every ``cornershot``
+    # command starts in.
     from protocol.server import GameServer
 
     problem = _check(args)
