@@ -6,7 +6,8 @@ agent's :class:`ModelKeeper` holds the model the policy aims with:
 
 1. ``--launch-model NAME`` fixes it (never changed, only calibrated);
 2. otherwise the first screenshot picks it (:func:`game.launch.pick_model`: a 640×480
-   screenshot or the ``sciencebirds`` dialect is Science Birds, else the 2014 Chrome game);
+   screenshot, the ``sciencebirds`` dialect or a server that answers ground truth is Science
+   Birds, else the 2014 Chrome game);
 3. the first observed flight then decides between the models (:func:`game.launch.best_fit`
    on the free flight), unless the model was fixed;
 4. every observed flight calibrates the model (``LaunchModel.calibrate``; a calibration that
@@ -167,6 +168,7 @@ class ModelKeeper:
                     else pick_model(dialect)[1] + " (until a screenshot or a flight says more)")
         self._sized = forced is not None
         self._fitted = forced is not None
+        self._truth = False  # the server answers ground truth (on_ground_truth)
         self.checks: list[FlightCheck] = []
         self._expected: tuple[tuple[float, ...], tuple[float, ...]] | None = None
 
@@ -184,9 +186,24 @@ class ModelKeeper:
         if self._sized or width <= 0 or height <= 0:
             return False
         self._sized = True
-        model, why = pick_model(self.dialect, screenshot_size=(width, height))
+        model, why = pick_model(self.dialect, screenshot_size=(width, height),
+                                ground_truth=self._truth)
         if model.name == self.model.name:
             self.why = f"{why} ({width}x{height} screenshots)"
+            return False
+        self.model = model
+        self._say(why)
+        return True
+
+    def on_ground_truth(self) -> bool:
+        """The server answers ground truth, which the 2014 Chrome game's server never does: a
+        Science Birds game, until a flight says otherwise (not when the model was fixed or a
+        flight has picked it). True when the model changed."""
+        if self._fitted:
+            return False
+        self._truth = True
+        model, why = pick_model(self.dialect, ground_truth=True)
+        if model.name == self.model.name:
             return False
         self.model = model
         self._say(why)

@@ -262,11 +262,16 @@ class Agent:
         self._time = RoundClock(self._time.start, None if cap is None else 60.0 * cap,
                                 None if server is None else 60.0 * server)
         self.models.start()
-        self.policy.use_model(self.models.model)
         if self.config.physics and self.policy.physics is not None:
+            # Ground truth feeds the physics' world and tells the game: the 2014 Chrome
+            # server has none, so one that answers is Science Birds (unless --launch-model).
+            truth = self._ground_truth()
+            if truth and self.models.on_ground_truth():
+                self._model_changed()
             self.policy.use_world_source(SeenWorld(
-                self.client, truth=self._ground_truth(), events=self.events,
+                self.client, truth=truth, events=self.events,
                 image_of=lambda: self.observer.last_image))
+        self.policy.use_model(self.models.model)
         log.info("configured: round %d, time limit %s min, %d levels; playing %s",
                  info.round_id, info.time_limit_min, n_levels, list(levels))
 

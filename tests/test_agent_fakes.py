@@ -159,6 +159,11 @@ class FakeClient:
         self._call("get_current_level")
         return self.level
 
+    def probe_ground_truth(self, timeout_s: float = 3.0) -> bool:
+        """The agent's one probe per round: only the Science Birds dialect answers it."""
+        self._call("probe_ground_truth")
+        return self.dialect.is_science_birds
+
     def get_ground_truth_without_screenshot(self, noisy: bool = False) -> list[dict]:
         self._call("get_ground_truth_without_screenshot")
         features = [] if self.trail is None else [{

@@ -85,6 +85,34 @@ def test_screenshot_size_and_dialect_pick_the_model():
     assert not fixed.on_screenshot(640, 480) and fixed.model.name == "aibirds2014"
 
 
+def test_a_server_that_answers_ground_truth_is_science_birds_unless_told():
+    """The 2014 Chrome game's server has no ground truth (MIDs 61–64): a server in the aibirds
+    dialect that answers it (``cornershot serve``, which flies Science Birds by default) is
+    taken for Science Birds before the first shot; a fixed model or a fitted flight stays."""
+    events = EventLog(None)
+    keeper = ModelKeeper(None, "aibirds", events)
+    assert keeper.on_ground_truth() and keeper.model.name == "sciencebirds"
+    assert "ground truth" in keeper.why
+    assert not keeper.on_ground_truth()  # already Science Birds: nothing changes
+    fixed = ModelKeeper("aibirds2014", "aibirds", events)
+    assert not fixed.on_ground_truth() and fixed.model.name == "aibirds2014"
+
+
+def test_the_full_policy_aims_its_first_shot_with_the_model_of_a_ground_truth_server(
+        tmp_path):
+    """``cornershot play`` against ``cornershot serve`` (aibirds dialect, Science Birds'
+    launch, ground truth answered): the first shot is already aimed with Science Birds' model
+    and wins a level that needs an exact shot (std_01's open pig, first shot)."""
+    levels = load_levels(bundled_levels("std_01*.xml"))
+    client = LocalClient(lambda: SimulatorBackend(levels, launch_model="sciencebirds"),
+                         dialect="aibirds")
+    config = PlayConfig(max_attempts=1, strict=True, think_seconds=1.0, think_workers=1)
+    result = play_round(client, strategy="full", config=config, out=tmp_path,
+                        save_images=False)
+    assert result.records[0].launch_model == "sciencebirds"
+    assert result.levels[0]["won"] and result.levels[0]["shots"] == 1
+
+
 def test_a_bounce_is_not_part_of_the_flight_and_odd_ground_truth_has_no_trail():
     model = get_model("aibirds2014")
     release = (-491, 539)
@@ -126,7 +154,8 @@ def test_without_ground_truth_the_trail_picks_and_calibrates_the_model(btc_level
     trail vision traces in the screenshot after the first shot picks the model the birds fly
     with, and every flight calibrates it within 1 px RMS; the next flights are predicted
     within 1 px."""
-    result, summary = _play(btc_levels, sim_model, tmp_path, dialect="aibirds")
+    result, summary = _play(btc_levels, sim_model, tmp_path, dialect="aibirds",
+                            ground_truth="off")  # as the 2014 server: none to probe
     models = [r.launch_model for r in result.records]
     assert models[0] == "aibirds2014" and set(models[1:]) == {sim_model}
     assert summary["launch_model"]["name"] == sim_model

@@ -89,7 +89,9 @@ class TimedBackend(SimulatorBackend):
 def play_config(task: Task) -> PlayConfig:
     """The agent's configuration for ``task``: its settings and seed, no wait between polls,
     and the physics think in the agent's own process (``think_workers=1``: the evaluation
-    already runs one task per core; rollout processes of their own would oversubscribe)."""
+    already runs one task per core; rollout processes of their own would oversubscribe). The
+    agent picks the launch model as ``play`` does against ``cornershot serve`` (the server
+    answers ground truth: Science Birds), so a task's row is that game's."""
     s = task.settings
     return PlayConfig(max_attempts=s.attempts, plan_budget_s=s.plan_budget_s,
                       deep_budget_s=s.deep_budget_s, think_seconds=s.think_seconds,

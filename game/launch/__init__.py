@@ -65,13 +65,16 @@ def best_fit(trail: Sequence[Sequence[float]], sling: Sequence[float], release: 
 def pick_model(dialect: str | None = None, screenshot_size: tuple[int, int] | None = None,
                trail: Sequence[Sequence[float]] | None = None,
                sling: Sequence[float] | None = None,
-               release: Sequence[float] | None = None) -> tuple[LaunchModel, str]:
+               release: Sequence[float] | None = None,
+               ground_truth: bool = False) -> tuple[LaunchModel, str]:
     """The launch model for the game being played and one line saying why.
 
     In order of strength: an observed flight (``trail`` with its ``sling`` and ``release``,
     screen px) picks the model that fits it best; a 640×480 screenshot is Science Birds (the
-    SAIL-ON and Phy-Q builds); the ``sciencebirds`` protocol dialect is Science Birds; anything
-    else (the ``aibirds`` dialect at 840×480) is the 2014 Chrome game.
+    SAIL-ON and Phy-Q builds); the ``sciencebirds`` protocol dialect is Science Birds; a server
+    that answers ground truth (``ground_truth``: MIDs 61–64, which the 2014 Chrome game's
+    server does not have) is Science Birds; anything else (the ``aibirds`` dialect at 840×480)
+    is the 2014 Chrome game.
     """
     if trail is not None:
         if sling is None or release is None:
@@ -85,4 +88,7 @@ def pick_model(dialect: str | None = None, screenshot_size: tuple[int, int] | No
         return ScienceBirds(), "the sciencebirds protocol dialect"
     if dialect not in (None, "aibirds"):
         raise LaunchError(f"expected the dialect 'aibirds' or 'sciencebirds', got {dialect!r}")
+    if ground_truth:
+        return ScienceBirds(), ("the server answers ground truth (Science Birds; the 2014 "
+                                "Chrome game's server has none)")
     return AIBirds2014(), "the aibirds dialect (the 2014 Chrome game)"
