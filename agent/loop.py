@@ -78,6 +78,27 @@ class Interrupted(KeyboardInterrupt):
         self.signum = signum
 
 
+#: Stop signals taken but maybe not yet raised: a signal that arrives while Python code runs
+#: inside a C callback (pymunk's collision handlers, during an in-process rollout) raises
+#: there, and cffi drops the exception. The handler notes it here too; the loop raises it at
+#: its next step (:func:`raise_pending`).
+_PENDING: list[int] = []
+
+
+def note_signal(signum: int) -> None:
+    """Remember that stop signal ``signum`` was taken (called by the signal handler)."""
+    _PENDING.append(signum)
+
+
+def raise_pending() -> None:
+    """Raise :class:`Interrupted` for a stop signal taken but dropped on its way (see
+    :data:`_PENDING`); nothing when none is pending."""
+    if _PENDING:
+        signum = _PENDING[0]
+        _PENDING.clear()
+        raise Interrupted(signum)
+
+
 class _Stop(Exception):
     """The round cannot go on: no requested level exists, or too many unexpected errors.
     ``reason`` is the stop reason."""
@@ -166,6 +187,7 @@ class Agent:
             stop_reason, code = f"records failed: {exc}", 3
             log.error("stopping: %s", exc)
         except KeyboardInterrupt as exc:
+            _PENDING.clear()  # it got through: nothing left to raise
             signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
             stop_reason, code = "interrupted", 128 + int(signum)
             self.events("interrupted", f"{signal.Signals(signum).name}: stopping; records "
@@ -201,6 +223,7 @@ class Agent:
         """Attempt after attempt until no level is left or the time is up; the stop reason and
         the exit code."""
         while True:
+            raise_pending()
             cap = self._time.cap_left(self.clock())
             level = None if cap is not None and cap <= 0 else self._choose_level()
             if level is None:
@@ -439,6 +462,7 @@ class Agent:
         budget = chooser.level_budget_s(self._time_left())
         reloaded = False
         while True:
+            raise_pending()  # before each shot: a stop signal a rollout swallowed
             state = self.observer.wait_playing(level)
             self._last_state = state
             if state in (GameState.WON, GameState.LOST) and self._attempt_shots == 0:

@@ -22,7 +22,7 @@ from agent.config import PlayConfig, RoundResult
 from agent.connection import GameClient
 from agent.files import FolderLocked, RecordsError
 from agent.levels import LevelStats
-from agent.loop import Agent, Interrupted
+from agent.loop import Agent, Interrupted, note_signal
 from agent.observe import See
 from agent.records import ShotLog
 from game.launch import LaunchModel, get_model, pick_model
@@ -101,6 +101,7 @@ def stop_on_signals() -> Iterator[None]:
         nonlocal fired
         if not fired:
             fired = True
+            note_signal(signum)  # raised again by the loop if a C callback drops this one
             raise Interrupted(signum)
 
     previous = signal.signal(signal.SIGTERM, on_signal)

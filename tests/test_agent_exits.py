@@ -4,12 +4,14 @@ reconnect is played where it stands, and the command line says one line for bad 
 
 from __future__ import annotations
 
+import signal
+
 import pytest
 from test_agent_fakes import REBOUND_DX, FakeClient, FakeClock, decide_full, fake_policy, fake_see
 
 from agent.config import PlayConfig
 from agent.connection import Backoff
-from agent.loop import Agent
+from agent.loop import Agent, note_signal
 from protocol.errors import ConnectionLost, RequestTimeout
 
 FAST = Backoff(initial_s=0.01, factor=2.0, max_delay_s=0.05, max_tries=4)
@@ -161,3 +163,16 @@ def test_a_server_that_accepts_reconnects_but_never_answers_spends_the_budget():
     assert result.stop_reason == "connection lost" and result.exit_code == 1
     assert result.seconds <= 100.0 + 15.0 + 1.0
     assert client.calls["load_level"] <= 1 + 100 // 15 + 1
+
+
+def test_a_stop_signal_a_c_callback_dropped_still_ends_the_round_before_the_next_shot():
+    """A SIGTERM taken while pymunk ran a collision callback (an in-process rollout) raises
+    inside cffi, which drops the exception: the handler also notes it, and the loop raises it
+    before its next shot, so the round still ends as after Ctrl-C (exit 143, nothing shot)."""
+    client = FakeClient([REBOUND_DX, REBOUND_DX])
+    note_signal(signal.SIGTERM)  # what the handler leaves behind when its raise is dropped
+    _, result = run(client)
+    assert result.stop_reason == "interrupted" and result.exit_code == 128 + signal.SIGTERM
+    assert client.shots == []
+    _, again = run(FakeClient([REBOUND_DX]))  # consumed: the next round plays
+    assert again.exit_code == 0 and again.levels[0]["won"]
