@@ -60,6 +60,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     _add_replay(subparsers)
 
 
+def add_budget_flags(p: argparse.ArgumentParser, think_default: float = 10.0) -> None:
+    """How hard the agent thinks per shot (``play``, ``demo``, ``eval``): ``--plan-budget``,
+    ``--deep-budget`` (seconds) and ``--think-seconds`` (the physics' budget, counted
+    rollouts)."""
+    p.add_argument("--plan-budget", type=seconds, default=1.0, metavar="S",
+                   help="most seconds the rule planner may think per shot (default 1)")
+    p.add_argument("--deep-budget", type=seconds_or_zero, default=5.0, metavar="S",
+                   help="seconds for a second, deeper think when the quick plan found only "
+                   "the naive shot or missed before (default 5; 0 = never)")
+    p.add_argument("--think-seconds", type=seconds, default=think_default, metavar="S",
+                   help="the physics policy's think budget per shot, turned into a count of "
+                   f"simulated rollouts (default {think_default:g})")
+
+
 def _add_round(p: argparse.ArgumentParser, think_default: float) -> None:
     """The flags play and demo share: what to play and how hard to think."""
     p.add_argument("--levels", type=level_spec, default="all", metavar="SPEC",
@@ -70,14 +84,7 @@ def _add_round(p: argparse.ArgumentParser, think_default: float) -> None:
     p.add_argument("--max-attempts", type=count, default=3, metavar="N",
                    help="losses on a level before it is left (default 3; the official 2014 "
                    "naive agent's own limit is 4)")
-    p.add_argument("--plan-budget", type=seconds, default=1.0, metavar="S",
-                   help="most seconds the rule planner may think per shot (default 1)")
-    p.add_argument("--deep-budget", type=seconds_or_zero, default=5.0, metavar="S",
-                   help="seconds for a second, deeper think when the quick plan found only "
-                   "the naive shot or missed before (default 5; 0 = never)")
-    p.add_argument("--think-seconds", type=seconds, default=think_default, metavar="S",
-                   help="the physics policy's think budget per shot, turned into a count of "
-                   f"simulated rollouts (default {think_default:g})")
+    add_budget_flags(p, think_default)
     p.add_argument("--no-physics", action="store_true",
                    help="the full strategy decides by its rules, simulating nothing")
     add_seed(p, "the policy's random choices (the naive shots, the exploration shots)")

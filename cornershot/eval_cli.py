@@ -14,6 +14,7 @@ import argparse
 import logging
 import sys
 
+from agent.commands import add_budget_flags
 from game.cli_support import (
     LAUNCH_MODELS,
     UsageError,
@@ -23,7 +24,6 @@ from game.cli_support import (
     count_or_zero,
     number_type,
     seconds,
-    seconds_or_zero,
 )
 
 perturb_share = number_type(float, lo=0, hi=0.5, what="a share")
@@ -60,12 +60,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--task-timeout", type=seconds, default=600.0, metavar="S",
                    help="wall seconds before a task is stopped and recorded as failed "
                    "(default 600)")
-    p.add_argument("--plan-budget", type=seconds, default=1.0, metavar="S",
-                   help="the agent's planning budget per shot (default 1)")
-    p.add_argument("--deep-budget", type=seconds_or_zero, default=5.0, metavar="S",
-                   help="the agent's deep-think budget (default 5; 0 = never)")
-    p.add_argument("--think-seconds", type=seconds, default=10.0, metavar="S",
-                   help="the physics think's budget per shot (default 10; counted rollouts)")
+    add_budget_flags(p)  # the agent's, as play's
     p.add_argument("--launch-model", choices=LAUNCH_MODELS, default=None,
                    help="the simulator's launch model (default: its own)")
     p.add_argument("--perturb", type=perturb_share, default=0.0, metavar="P",
