@@ -36,27 +36,38 @@ from typing import Any
 from agent.config import PlayConfig
 from agent.observe import SeenWorld
 from agent.session import play_round
+from game.cli_support import (
+    LAUNCH_MODELS,
+    add_seed,
+    count,
+    count_or_zero,
+    number_type,
+    seconds,
+)
 from game.scene import Scene
 from protocol.local import LocalClient
 from simulator.backend import SimulatorBackend
 from simulator.levels import bundled_level_paths
+from simulator.perturb import ROBUST_SPEED
 from strategy.physics.sight import Sight, WorldSource
-from strategy.physics.think import ThinkConfig
+from strategy.physics.think import SAFETY_FACTOR, ThinkConfig
 from strategy.physics.truth import oracle_sight
 from strategy.policy import make_policy
 
 SETS = ("bundled", "shared", "phyq")
+positive = number_type(float, lo=0, lo_open=True, what="a factor")
+share = number_type(float, lo=0, hi=1, what="a share")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sets", default="bundled,shared,phyq",
                         help="comma-separated level sets: bundled, shared, phyq")
     parser.add_argument("--pattern", default="*.xml", help="a glob on the level file names")
-    parser.add_argument("--limit", type=int, default=0, metavar="N",
+    parser.add_argument("--limit", type=count_or_zero, default=0, metavar="N",
                         help="at most N levels per set (0: all)")
     parser.add_argument("--perturb", default="0.05",
                         help="comma-separated --perturb values to serve (e.g. 0,0.05)")
-    parser.add_argument("--seed", type=int, default=0, help="perturbation and policy seed")
+    add_seed(parser, "the served perturbation and the policy")
     parser.add_argument("--strategies", default="full,naive",
                         help="comma-separated strategies to compare (full, naive)")
     parser.add_argument("--world", choices=("truth", "vision", "oracle", "none"),
@@ -64,20 +75,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="where the full policy's world comes from: the server's ground "
                              "truth rebuilt (the agent's own path; default), vision rebuilt, "
                              "the server's exact state (oracle), or none (the rules alone)")
-    parser.add_argument("--think-seconds", type=float, default=10.0, metavar="S",
+    parser.add_argument("--think-seconds", type=seconds, default=ThinkConfig.think_seconds,
+                        metavar="S",
                         help="the physics policy's think budget per shot (counted rollouts)")
-    parser.add_argument("--think-workers", type=int, default=1, metavar="N",
+    parser.add_argument("--think-workers", type=count, default=1, metavar="N",
                         help="rollout processes of each agent")
-    parser.add_argument("--safety-factor", type=float, default=1.8, metavar="F",
+    parser.add_argument("--safety-factor", type=positive, default=SAFETY_FACTOR, metavar="F",
                         help="the think budget's wall-clock safety net, in budgets (a large "
                              "value makes results independent of machine load)")
-    parser.add_argument("--robust-speed", type=float, default=0.02, metavar="F",
+    parser.add_argument("--robust-speed", type=share, default=ROBUST_SPEED, metavar="F",
                         help="launch-speed range of the policy's perturbed worlds (±F)")
-    parser.add_argument("--jobs", type=int, default=2, metavar="N",
+    parser.add_argument("--jobs", type=count, default=2, metavar="N",
                         help="levels played at once (worker processes; default 2)")
-    parser.add_argument("--max-attempts", type=int, default=1, metavar="N",
+    parser.add_argument("--max-attempts", type=count, default=1, metavar="N",
                         help="losses on a level before it is left")
-    parser.add_argument("--launch-model", choices=("sciencebirds", "aibirds2014"), default=None,
+    parser.add_argument("--launch-model", choices=LAUNCH_MODELS, default=None,
                         help="the launch model the simulator flies birds with, told to the "
                              "agent (default: the simulator's, sciencebirds)")
     parser.add_argument("--json", action="store_true", help="one JSON line with every figure")
