@@ -48,7 +48,7 @@ from game.scene import Scene
 from protocol.local import LocalClient
 from simulator.backend import SimulatorBackend
 from simulator.levels import bundled_level_paths
-from simulator.perturb import ROBUST_SPEED
+from simulator.perturb import ROBUST_SIZE, ROBUST_SPEED
 from strategy.physics.sight import Sight, WorldSource
 from strategy.physics.think import SAFETY_FACTOR, ThinkConfig
 from strategy.physics.truth import oracle_sight
@@ -57,6 +57,7 @@ from strategy.policy import make_policy
 SETS = ("bundled", "shared", "phyq")
 positive = number_type(float, lo=0, lo_open=True, what="a factor")
 share = number_type(float, lo=0, hi=1, what="a share")
+size_share = number_type(float, lo=0, hi=0.5, what="a share")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -85,6 +86,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "value makes results independent of machine load)")
     parser.add_argument("--robust-speed", type=share, default=ROBUST_SPEED, metavar="F",
                         help="launch-speed range of the policy's perturbed worlds (±F)")
+    parser.add_argument("--robust-size", type=size_share, default=ROBUST_SIZE, metavar="F",
+                        help="flight-size spread of the policy's robust pass (v²/g ±F; 0: "
+                             "every size nominal, the ablation)")
     parser.add_argument("--jobs", type=count, default=2, metavar="N",
                         help="levels played at once (worker processes; default 2)")
     parser.add_argument("--max-attempts", type=count, default=1, metavar="N",
@@ -110,6 +114,7 @@ class Job:
     robust_speed: float = 0.02
     safety_factor: float = 1.8
     launch_model: str | None = None
+    robust_size: float = ROBUST_SIZE
 
 
 def _shared() -> Path:
@@ -151,7 +156,8 @@ def play_job(job: Job) -> dict[str, Any]:
         "oracle": oracle, "truth": SeenWorld(client, truth=True),
         "vision": SeenWorld(client, truth=False), "none": None}
     think = ThinkConfig(think_seconds=job.think_seconds, think_workers=job.think_workers,
-                        robust_speed=job.robust_speed, safety_factor=job.safety_factor)
+                        robust_speed=job.robust_speed, robust_size=job.robust_size,
+                        safety_factor=job.safety_factor)
     policy = make_policy(job.strategy, seed=job.seed, think=think,
                          world_source=sources[job.world])
     config = PlayConfig(max_attempts=job.max_attempts, seed=job.seed,
@@ -224,7 +230,7 @@ def _jobs(args: argparse.Namespace) -> list[Job]:
                     jobs.append(Job(name, str(path), i, strategy, p, args.seed, args.world,
                                     args.think_seconds, args.think_workers, args.max_attempts,
                                     args.robust_speed, args.safety_factor,
-                                    args.launch_model))
+                                    args.launch_model, args.robust_size))
     return jobs
 
 

@@ -6,9 +6,12 @@ The real game never matches a model exactly. Two users of one definition:
   :class:`simulator.params.PhysicsParams` by factors drawn uniformly in [1 − P, 1 + P] — launch
   speed, gravity (the blocks' and the bird's flight), friction, restitution (bounciness),
   density and damage — drawn per level from the seed and never told to the client;
-* the strategy's robust choice (:func:`robust`): K worlds with launch speed ±2 %, friction,
-  restitution and density ±15 % and the whole scene moved by up to ±2 px against the sling
-  (what vision or a rebuilt level may be off by).
+* the strategy's robust choice: flights of another *size* (:func:`sized`: v²/g off by up to
+  ±8 %, the launch speed scaled and the world unchanged — what decides most one-bird levels,
+  since a served ±5 % on launch speed and gravity makes v²/g up to ±15 % off), and K worlds
+  (:func:`robust`) with launch speed ±2 %, friction, restitution and density ±15 % and the
+  whole scene moved by up to ±2 px against the sling (what vision or a rebuilt level may be
+  off by).
 
 Frames: a :class:`Perturbation`'s ``shift_px`` is screen px with **y up** (x right), turned
 into world units (y up) with the level's px per unit; factors are dimensionless.
@@ -33,8 +36,8 @@ from simulator.launch import Launch
 from simulator.levels import Level
 from simulator.params import PhysicsParams
 
-__all__ = ["MAX_SERVED", "NONE", "Perturbation", "PerturbError", "apply_launch", "apply_level",
-           "apply_params", "robust", "served"]
+__all__ = ["MAX_SERVED", "NONE", "ROBUST_SIZE", "Perturbation", "PerturbError", "apply_launch",
+           "apply_level", "apply_params", "robust", "served", "sized", "launch_only"]
 
 #: The largest ``--perturb`` the server accepts (factors stay positive and sane).
 MAX_SERVED = 0.5
@@ -42,6 +45,9 @@ MAX_SERVED = 0.5
 ROBUST_SPEED = 0.02
 ROBUST_PHYSICS = 0.15
 ROBUST_SHIFT_PX = 2.0
+#: The robust choice's flight sizes: v²/g up to ±this (a served ``--perturb 0.05`` on speed
+#: and gravity gives v²/g within ±6.5 % one time in 1.5, up to ±15 %).
+ROBUST_SIZE = 0.1
 
 
 class PerturbError(ValueError):
@@ -109,6 +115,24 @@ def robust(seed: int, k: int, *, speed: float = ROBUST_SPEED, physics: float = R
         launch_speed=_factor(rng, speed), friction=_factor(rng, physics),
         restitution=_factor(rng, physics), density=_factor(rng, physics),
         shift_px=(rng.uniform(-shift_px, shift_px), rng.uniform(0.0, shift_px)))
+
+
+def sized(size: float) -> Perturbation:
+    """A flight ``size`` times as long (v²/g × ``size``, the same shape): the launch speed ×
+    √size, the world itself unchanged — it shares the nominal world's settled state.
+
+    >>> round(sized(1.08).launch_speed ** 2, 6), sized(1.0) == NONE
+    (1.08, True)
+    """
+    if not (math.isfinite(size) and 0.5 <= size <= 2.0):
+        raise PerturbError(f"expected a flight size in [0.5, 2], got {size!r}")
+    return Perturbation(launch_speed=math.sqrt(size)) if size != 1.0 else NONE
+
+
+def launch_only(pert: Perturbation) -> bool:
+    """Whether ``pert`` changes only the launch (a :func:`sized` flight): its world is the
+    nominal one."""
+    return replace(pert, launch_speed=1.0) == NONE
 
 
 def apply_params(params: PhysicsParams, pert: Perturbation) -> PhysicsParams:

@@ -46,7 +46,9 @@ def test_the_ground_truth_is_rebuilt_and_a_shot_simulated_there_wins(model: str)
     sight = SeenWorld(client)(scene)
     assert sight is not None and sight.source == "truth"
     assert len(sight.level.pigs) == 1 and sight.sling == backend.sling_box()
-    plan = PhysicsChooser(get_model(model), ThinkConfig(think_seconds=2.0, lookahead=False)
+    # 3 s: the demo's budget (at 2 s, 78 rollouts, btc_04's 0.3–1° windows under the 2014
+    # model leave only shots that win in half the worlds)
+    plan = PhysicsChooser(get_model(model), ThinkConfig(think_seconds=3.0, lookahead=False)
                           ).choose(scene, sight)
     assert backend.play_release(plan.release, plan.tap_ms)["state"] == "WON"
     after = SeenWorld(client)(analyse(client.do_screenshot()))

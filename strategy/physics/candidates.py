@@ -13,7 +13,9 @@ From a scene's settled world (:class:`Targets`, screen px, y down) and the launc
 5. ``sweep`` — launch angles on a coarse lattice over the whole feasible range
    (:func:`sweep_angles`: every angle from −85° to 85° whose free flight does not meet the
    terrain within :data:`SWEEP_MIN_RUN_S` sling scales of the sling — so steep downward shots
-   from a sling on a tower are in, shots into the ground at the sling's foot are out).
+   from a sling on a tower are in, shots into the ground at the sling's foot are out); for a
+   bird with an ability, every other angle also with taps at shares of the way to the nearest
+   pig (:data:`SWEEP_TAP_SHARES`).
 
 For a bird with an ability each aimed shot also comes with taps chosen by **arrival** — the
 moment the model's flight comes within a bird-specific distance of the target (yellow and blue
@@ -43,6 +45,15 @@ TAP_DISTANCE_S: dict[str, tuple[float, ...]] = {
 }
 #: The white bird drops its egg when it is above the target, or this share of the time earlier.
 WHITE_TAP_SHARES = (1.0, 0.92)
+#: The tapped sweep (:func:`_tapped_sweep`): taps at these shares of the free flight's time to
+#: the nearest pig's x — early for a bird whose tap bends its flight (yellow's boost, blue's
+#: split), at arrival for black's blast and white's egg.
+SWEEP_TAP_SHARES: dict[str, tuple[float, ...]] = {
+    "BirdYellow": (0.15, 0.3, 0.45),
+    "BirdBlue": (0.15, 0.3, 0.45),
+    "BirdBlack": (0.9, 1.0),
+    "BirdWhite": (0.92, 1.0),
+}
 #: The official naive agent's middle tap percentages (its ranges' centres).
 NAIVE_TAP_PERCENT = {"BirdYellow": 77, "BirdBlue": 74, "BirdBlack": 79, "BirdWhite": 79}
 #: The flight is sampled every this many ms when timing a tap by arrival, up to the limit.
@@ -289,7 +300,37 @@ def candidates(model: LaunchModel, sling: Sequence[int], bird: str, targets: Tar
         rel = model.release_point(sling, float(angle))
         bag.add(Candidate((int(rel[0]), int(rel[1])), 0, "sweep", None,
                           f"sweep at launch {float(angle):.1f}°"))
+    for cand in _tapped_sweep(model, sling, bird, targets, sweep):
+        bag.add(cand)
     return bag.items
+
+
+def _tapped_sweep(model: LaunchModel, sling: Sequence[int], bird: str, targets: Targets,
+                  sweep: Sequence[float]) -> list[Candidate]:
+    """For a bird with an ability, every other sweep angle with taps at
+    :data:`SWEEP_TAP_SHARES` of the time its free flight takes to reach the nearest pig's x
+    (screen px): a yellow or blue bird's early tap bends a flight no aimed arc can fly."""
+    shares = SWEEP_TAP_SHARES.get(bird, ())
+    if not shares or not targets.pigs:
+        return []
+    px = min(x for x, _y, _r in targets.pigs)
+    out = []
+    for angle in sweep[::2]:
+        rel = model.release_point(sling, float(angle))
+        release = (int(rel[0]), int(rel[1]))
+        try:
+            arrive = model.fly(sling, release).time_at_x(px)
+        except (LaunchError, ZeroDivisionError, ValueError):
+            continue
+        if not (math.isfinite(arrive) and arrive > 0):
+            continue
+        for share in shares:
+            tap = int(arrive * share)
+            if tap > 1:
+                out.append(Candidate(release, tap, "sweep", None,
+                                     f"sweep at launch {float(angle):.1f}°, tap {tap} ms "
+                                     f"({share:.0%} of the way to the nearest pig)"))
+    return out
 
 
 def nudged(model: LaunchModel, sling: Sequence[int], cand: Candidate,

@@ -1,9 +1,11 @@
 """One candidate shot flown to rest in a simulated world, and what it achieved.
 
 :class:`Rollouts` holds the settled worlds of one :class:`~strategy.physics.sight.Sight`: the
-nominal one (variant 0) and the perturbed ones (variant k ≥ 1: :func:`simulator.perturb.robust`
-of the seed), each built once (``World(level)`` run past its settling) and forked for every
-rollout, so a rollout costs only the shot. :meth:`Rollouts.fly` launches a
+nominal one (variant 0), the perturbed ones (variant 1 ≤ k < :data:`SIZE_VARIANT`:
+:func:`simulator.perturb.robust` of the seed), each built once (``World(level)`` run past its
+settling) and forked for every rollout, so a rollout costs only the shot; and the flight-size
+variants (k = :data:`SIZE_VARIANT` + j: :func:`simulator.perturb.sized` at :func:`size_of`
+``j``), which fly in the nominal world itself. :meth:`Rollouts.fly` launches a
 :class:`Candidate` the way the game would (:func:`simulator.launch.plan_launch` under the
 policy's launch model, from the sling box the game draws) and runs the world to rest.
 
@@ -30,12 +32,15 @@ from simulator.perturb import (
     NONE,
     ROBUST_PHYSICS,
     ROBUST_SHIFT_PX,
+    ROBUST_SIZE,
     ROBUST_SPEED,
     Perturbation,
     apply_launch,
     apply_level,
     apply_params,
+    launch_only,
     robust,
+    sized,
 )
 from simulator.world import World
 from strategy.physics.sight import Sight
@@ -122,15 +127,32 @@ def fork(world: World) -> World:
     return twin
 
 
-#: The perturbed worlds' ranges: launch speed, friction/restitution/density, shift (px).
-Ranges = tuple[float, float, float]
-DEFAULT_RANGES: Ranges = (ROBUST_SPEED, ROBUST_PHYSICS, ROBUST_SHIFT_PX)
+#: The perturbed worlds' ranges: launch speed, friction/restitution/density, shift (px), and
+#: the flight sizes' spread (v²/g ±).
+Ranges = tuple[float, float, float, float]
+DEFAULT_RANGES: Ranges = (ROBUST_SPEED, ROBUST_PHYSICS, ROBUST_SHIFT_PX, ROBUST_SIZE)
+#: Variant ids from here on are flight sizes (:func:`size_of`), not perturbed worlds.
+SIZE_VARIANT = 1000
+#: The flight sizes' design, in spreads from the nominal 1: the extremes first, then halfway.
+SIZE_DESIGN = (-1.0, 1.0, -0.5, 0.5)
+
+
+def size_of(j: int, spread: float) -> float:
+    """The ``j``-th flight size (v²/g factor) of the design at ``spread``.
+
+    >>> [size_of(j, 0.08) for j in range(4)]
+    [0.92, 1.08, 0.96, 1.04]
+    """
+    return round(1.0 + SIZE_DESIGN[j] * spread, 6)
 
 
 def variant(seed: int, k: int, ranges: Ranges = DEFAULT_RANGES) -> Perturbation:
-    """Variant ``k`` of the worlds of a decision: 0 nominal, k ≥ 1 the seeded perturbed ones."""
+    """Variant ``k`` of the worlds of a decision: 0 nominal, 1 ≤ k < :data:`SIZE_VARIANT` the
+    seeded perturbed ones, k ≥ :data:`SIZE_VARIANT` the flight sizes."""
     if k == 0:
         return NONE
+    if k >= SIZE_VARIANT:
+        return sized(size_of(k - SIZE_VARIANT, ranges[3]))
     return robust(seed, k, speed=ranges[0], physics=ranges[1], shift_px=ranges[2])
 
 
@@ -155,6 +177,9 @@ class Rollouts:
         """The settled world of variant ``k`` and its perturbation (built once)."""
         if k not in self._worlds:
             pert = variant(self.seed, k, self.ranges)
+            if k != 0 and launch_only(pert):  # a flight size: the nominal world, faster
+                self._worlds[k] = (self.world(0)[0], pert)
+                return self._worlds[k]
             level = apply_level(self.sight.level, pert, self.camera.ppu)
             world = World(level, apply_params(self.params, pert))
             settle(world)

@@ -8,20 +8,28 @@
    scene, config and seed give the same decision on any machine load; the wall clock is only a
    safety net (no rollout is started after ``SAFETY_FACTOR × think_seconds``).
 2. **Nominal.** Candidates (:mod:`strategy.physics.candidates`, the rebound planner's
-   intervals first) are flown once each in the nominal world, as many as half the budget
+   intervals first) are flown once each in the nominal world, as many as 40 % of the budget
    allows (rebound and pig/TNT shots, the sweep, the rest); if none clears the level, the
    sweep's in-between angles next to its best shots; then the best three regions are refined
    (±0.25°, ±0.6° launch). Each shot's *margin* — how far the nearest shot killing fewer pigs
    is — counts for more than a few blocks' points: the middle of a wide window is preferred.
-3. **Robust.** The ``robust_top`` best (at most two per aim and per 2° region) are flown again
-   in ``robust_worlds`` seeded perturbed worlds (:func:`simulator.perturb.robust`: launch speed
-   ±2 %, friction, restitution and density ±15 %, the scene ±2 px); each ranks by half the
-   ``quantile`` (a low one) and half the mean of its values over all its worlds, plus its
-   margin.
-4. **Look-ahead.** When no candidate clears the level and birds remain, each of the best three
+3. **Flight sizes.** The dominant unknown of a first shot is the flight's size, v²/g: a game
+   launching a few per cent faster or with other gravity moves a winning window by degrees.
+   Around each of the ``robust_top`` best regions (at most two per aim and per 2° region) the
+   shots :data:`SIZE_OFFSETS` away are flown too, then every shot near a region's head at the
+   flight sizes of :data:`~strategy.physics.rollout.SIZE_DESIGN` (v²/g × 1 ∓ ``robust_size``,
+   then halfway), which fly in the nominal world itself (no world to build); each shot ranks
+   by its value over the sizes (:func:`_size_key`: the nominal size weighs
+   :data:`SIZE_NOMINAL_WEIGHT`).
+4. **Robust.** The best :data:`FINAL_TOP` of them are flown again in ``robust_worlds`` seeded
+   perturbed worlds (:func:`simulator.perturb.robust`: launch speed ±2 %, friction,
+   restitution and density ±15 %, the scene ±2 px); each ranks by its mean over sizes and
+   worlds blended with the ``quantile`` (a low one) of all its values
+   (:data:`QUANTILE_WEIGHT`), plus its margin.
+5. **Look-ahead.** When no candidate clears the level and birds remain, each of the best three
    is followed by a short search for the next bird in the world it leaves; the one leaving the
    best position wins.
-5. **Avoid and learn.** Shots that missed on this scene with this bird are passed as ``avoid``
+6. **Avoid and learn.** Shots that missed on this scene with this bird are passed as ``avoid``
    and not chosen again; :meth:`PhysicsChooser.learn` refits the launch model to the last
    flight's observed trail (the part before its first contact), per level and bird type
    (:func:`refit`: the speed the rollouts fly, under either model).
@@ -34,19 +42,19 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 from game.launch.base import LaunchError, LaunchModel
 from game.launch.sciencebirds import ScienceBirds
 from game.plan import CandidateSummary, Prediction, ShotPlan
 from game.scene import Scene
-from simulator.perturb import ROBUST_PHYSICS, ROBUST_SHIFT_PX, ROBUST_SPEED
+from simulator.perturb import ROBUST_PHYSICS, ROBUST_SHIFT_PX, ROBUST_SIZE, ROBUST_SPEED
 from strategy.aim import Aim
 from strategy.candidates.rebound import rebound_intervals
 from strategy.launch_physics import planner_flight
 from strategy.physics.candidates import candidates, nudged, sweep_angles, targets_of
 from strategy.physics.pool import Job, RolloutPool
-from strategy.physics.rollout import Candidate, Outcome
+from strategy.physics.rollout import SIZE_DESIGN, SIZE_VARIANT, Candidate, Outcome
 from strategy.physics.sight import Sight
 from strategy.targets import pig_targets
 
@@ -54,15 +62,15 @@ from strategy.targets import pig_targets
 SAFETY_FACTOR = 1.8
 #: Shares of the budget: the nominal pass, then the search (sweep in-betweens when nothing
 #: wins, and the refinement); the rest for the robust pass and the look-ahead.
-NOMINAL_SHARE = 0.5
-SEARCH_SHARE = 0.25
+NOMINAL_SHARE = 0.4
+SEARCH_SHARE = 0.15
 #: The coarse sweep's step (launch degrees) over the feasible range
 #: (:func:`strategy.physics.candidates.sweep_angles`).
 SWEEP_STEP_DEG = 2.5
 #: Estimated core-seconds of one rollout: a fixed part and a part per body (measured on the
 #: shared levels, see docs/strategy.md); only the count it gives matters, never the clock.
-COST_FIXED_S = 0.03
-COST_PER_BODY_S = 0.0009
+COST_FIXED_S = 0.012
+COST_PER_BODY_S = 0.001
 #: Share of the think budget given to rollouts (the rest: the rebound search, building worlds).
 ROLLOUT_SHARE = 0.65
 #: Rebound searches for at most this many pigs (each bounded by the planner's expansions).
@@ -82,6 +90,18 @@ MARGIN_WEIGHT = 4_000.0
 MARGIN_CAP_DEG = 3.0
 #: Shots within this many launch degrees are one region for the robust pass's diversity.
 REGION_DEG = 2.0
+#: The flight-size pass (``_sizes``): the shots this far (launch degrees) from each of the best
+#: regions' heads are flown too; every shot within :data:`SIZE_REACH_DEG` of a head (same tap)
+#: is flown at the flight sizes; the nominal size weighs this much of a shot's value over
+#: sizes, every other size the same share of the rest; margins count for this share of
+#: :data:`MARGIN_WEIGHT` there; the best :data:`FINAL_TOP` go on to the perturbed worlds.
+SIZE_OFFSETS = (-1.5, -1.0, -0.5, 0.5, 1.0, 1.5)
+SIZE_REACH_DEG = 1.6
+SIZE_NOMINAL_WEIGHT = 0.3
+SIZE_MARGIN_SHARE = 0.25
+FINAL_TOP = 3
+#: The low quantile's weight in the final rank (the rest: the mean over sizes and worlds).
+QUANTILE_WEIGHT = 0.25
 #: This many rollouts are flown in every decision, even past the safety net's deadline.
 MIN_FLOWN = 8
 #: A candidate within this many px of an avoided release (same tap) counts as that shot.
@@ -100,13 +120,14 @@ class ThinkConfig:
     re-flown in them, ``quantile`` the low quantile that ranks them, ``min_rollouts`` /
     ``max_rollouts`` the count's bounds, ``lookahead`` the next-bird search on/off;
     ``robust_speed``, ``robust_physics``, ``robust_shift_px`` the perturbed worlds' ranges
-    (launch speed, friction/restitution/density, scene shift in px); ``safety_factor`` the
+    (launch speed, friction/restitution/density, scene shift in px), ``robust_size`` the flight
+    sizes' spread (v²/g ±); ``safety_factor`` the
     wall-clock safety net in think budgets (no rollout started past it)."""
 
     think_seconds: float = 10.0
     think_workers: int = 1
-    robust_worlds: int = 5
-    robust_top: int = 6
+    robust_worlds: int = 3
+    robust_top: int = 4
     quantile: float = 0.25
     min_rollouts: int = 24
     max_rollouts: int = 400
@@ -114,6 +135,7 @@ class ThinkConfig:
     robust_speed: float = ROBUST_SPEED
     robust_physics: float = ROBUST_PHYSICS
     robust_shift_px: float = ROBUST_SHIFT_PX
+    robust_size: float = ROBUST_SIZE
     safety_factor: float = SAFETY_FACTOR
 
     def __post_init__(self) -> None:
@@ -127,6 +149,9 @@ class ThinkConfig:
         if not self.safety_factor >= 1.0:
             raise ValueError(f"ThinkConfig: expected a safety factor >= 1, got "
                              f"{self.safety_factor}")
+        if not 0.0 <= self.robust_size <= 0.5:
+            raise ValueError(f"ThinkConfig: expected a flight-size spread in [0, 0.5], got "
+                             f"{self.robust_size}")
         if not 0.0 <= self.quantile <= 1.0:
             raise ValueError(f"ThinkConfig: expected a quantile in [0, 1], got {self.quantile}")
         if not 1 <= self.min_rollouts <= self.max_rollouts:
@@ -138,7 +163,7 @@ def rollout_budget(config: ThinkConfig, bodies: int) -> int:
     """Rollouts for one shot in a scene of ``bodies`` bodies (counted work, see module doc).
 
     >>> rollout_budget(ThinkConfig(), 10), rollout_budget(ThinkConfig(), 200)
-    (166, 30)
+    (295, 30)
     """
     cost = COST_FIXED_S + COST_PER_BODY_S * max(0, bodies)
     n = int(config.think_seconds * config.think_workers * ROLLOUT_SHARE / cost)
@@ -162,6 +187,7 @@ class _Scored:
     values: list[float]
     angle: float = 0.0     # launch degrees of the release point
     margin: float = 0.0    # see _margins
+    sizes: dict[int, float] = field(default_factory=dict)  # flight size j → value
 
     @property
     def key(self) -> float:
@@ -169,7 +195,12 @@ class _Scored:
         return self.nominal.value + MARGIN_WEIGHT * self.margin
 
     def robust(self, q: float) -> float:
-        return low_quantile(self.values, q)
+        """The low quantile of its values in every world and flight size flown."""
+        return low_quantile(self.values + list(self.sizes.values()), q)
+
+    @property
+    def worlds(self) -> list[float]:
+        return self.values + list(self.sizes.values())
 
 
 class PhysicsChooser:
@@ -239,7 +270,8 @@ class PhysicsChooser:
         model = self._model(level, bird)
         job = self.pool.open(sight, model, self.seed, (self.config.robust_speed,
                                                        self.config.robust_physics,
-                                                       self.config.robust_shift_px))
+                                                       self.config.robust_shift_px,
+                                                       self.config.robust_size))
         nominal_world = job.nominal_world()
         targets = targets_of(nominal_world, sight.camera)
         run = _Run(job, rollout_budget(self.config, len(nominal_world.objects())),
@@ -263,12 +295,11 @@ class PhysicsChooser:
         run.fly([c for s in best for c in nudged(model, sight.sling, s.cand, REFINE_OFFSETS)],
                 int(run.budget * (NOMINAL_SHARE + SEARCH_SHARE)) - run.used)
         _margins(run.scored)
-        top = _distinct(sorted(run.scored, key=lambda s: s.key, reverse=True),
-                        self.config.robust_top)
+        top = self._sizes(run, model, sight)
         k_max = min(self.config.robust_worlds, max(0, (run.budget - run.used) // max(1, len(top))))
         for k in range(1, k_max + 1):
             outs = job.fly_many([s.cand for s in top], k, run.deadline, self.clock)
-            if len(outs) < len(top):   # the safety net: the nominal values must do
+            if len(outs) < len(top):   # the safety net: the values so far must do
                 break
             for s, o in zip(top, outs):
                 s.values.append(o.value)
@@ -283,6 +314,37 @@ class PhysicsChooser:
             log.append(f"look-ahead over the best {min(3, len(rank))} ({extra} rollouts)")
         self.last_work = run.used
         return _plan(rank, run.scored, sight, bird, k_max, run.used, log, self.clock() - t0, q)
+
+    def _sizes(self, run: _Run, model: LaunchModel, sight: Sight) -> list[_Scored]:
+        """The flight-size pass: around each of the ``robust_top`` best regions, the shots
+        :data:`SIZE_OFFSETS` away are flown too, then all of them at the flight sizes of the
+        design (:func:`~strategy.physics.rollout.size_of`, extremes first) while the budget
+        lasts; the best :data:`FINAL_TOP` by their value over sizes (:func:`_size_key`)."""
+        heads = _distinct(sorted(run.scored, key=lambda s: s.key, reverse=True),
+                          self.config.robust_top)
+        if not heads:
+            return []
+        sizes_budget = run.budget - run.used - FINAL_TOP * self.config.robust_worlds
+        run.fly([c for s in heads for c in nudged(model, sight.sling, s.cand, SIZE_OFFSETS)],
+                max(0, sizes_budget // (1 + len(SIZE_DESIGN))))
+        _margins(run.scored)
+        near = sorted((s for s in run.scored
+                       if any(s.cand.tap_ms == h.cand.tap_ms
+                              and abs(s.angle - h.angle) <= SIZE_REACH_DEG for h in heads)),
+                      key=lambda s: s.key, reverse=True)
+        # at least the two extreme sizes for every shot kept
+        near = near[:max(1, (run.budget - run.used - FINAL_TOP * self.config.robust_worlds) // 2)]
+        for j in range(len(SIZE_DESIGN)):
+            if run.budget - run.used - FINAL_TOP * self.config.robust_worlds < len(near):
+                break
+            outs = run.job.fly_many([s.cand for s in near], SIZE_VARIANT + j, run.deadline,
+                                    run.clock)
+            for s, o in zip(near, outs):
+                s.sizes[j] = o.value
+            run.used += len(outs)
+            if len(outs) < len(near):  # the safety net
+                break
+        return _distinct(sorted(near, key=_size_key, reverse=True), FINAL_TOP)
 
     def _rebound(self, scene: Scene, sight: Sight, model: LaunchModel, log: list[str]
                  ) -> list[tuple[float, float, tuple[float, float]]]:
@@ -348,15 +410,31 @@ def refit(model: LaunchModel, trail: Sequence[tuple[float, float]], sling: Seque
     return replace(base, speed=model.speed * best)
 
 
+def _size_key(s: _Scored) -> float:
+    """A shot's value over the flight sizes it was flown at (the nominal one weighs
+    :data:`SIZE_NOMINAL_WEIGHT`, every other size the same share of the rest), plus its
+    margin."""
+    w_other = (1.0 - SIZE_NOMINAL_WEIGHT) / len(SIZE_DESIGN)
+    total = SIZE_NOMINAL_WEIGHT * s.nominal.value + w_other * sum(s.sizes.values())
+    return (total / (SIZE_NOMINAL_WEIGHT + w_other * len(s.sizes))
+            + MARGIN_WEIGHT * SIZE_MARGIN_SHARE * s.margin)
+
+
 def _quantile(s: _Scored, q: float) -> float:
     return s.robust(q)
 
 
 def _robust_key(s: _Scored, q: float) -> float:
-    """How a shot ranks over its worlds: half its low quantile, half its mean (the quantile
-    alone would prefer a sure miss to a shot that wins in some worlds)."""
-    return (0.5 * s.robust(q) + 0.5 * sum(s.values) / len(s.values)
-            + MARGIN_WEIGHT * s.margin)
+    """How a shot ranks over its worlds: its value over the flight sizes (the perturbed
+    worlds' mean standing in for the nominal value), blended with the low quantile of all its
+    values by :data:`QUANTILE_WEIGHT` (the quantile alone would prefer a sure miss to a shot
+    that wins in some worlds), plus its margin."""
+    w_other = (1.0 - SIZE_NOMINAL_WEIGHT) / len(SIZE_DESIGN)
+    centre = sum(s.values) / len(s.values)
+    mean = ((SIZE_NOMINAL_WEIGHT * centre + w_other * sum(s.sizes.values()))
+            / (SIZE_NOMINAL_WEIGHT + w_other * len(s.sizes)))
+    return ((1.0 - QUANTILE_WEIGHT) * mean + QUANTILE_WEIGHT * s.robust(q)
+            + MARGIN_WEIGHT * SIZE_MARGIN_SHARE * s.margin)
 
 
 class _Run:
@@ -471,10 +549,11 @@ def _plan(rank: list[_Scored], scored: list[_Scored], sight: Sight, bird: str, k
     method = _METHOD.get(best.cand.kind, "direct")
     if best.cand.kind == "refine" and best.cand.interval_deg is not None:
         method = "rebound"
-    wins = sum(1 for v in best.values if v >= o.pigs_before * 100_000.0) if o.pigs_before else 0
+    flown = best.worlds
+    wins = sum(1 for v in flown if v >= o.pigs_before * 100_000.0) if o.pigs_before else 0
     pred = Prediction(pigs_before=o.pigs_before, pigs_killed=o.pigs_killed, score=o.score,
-                      robust_value=round(best.robust(q), 1), worlds=len(best.values),
-                      win_share=round(wins / len(best.values), 3), rollouts=work,
+                      robust_value=round(best.robust(q), 1), worlds=len(flown),
+                      win_share=round(wins / len(flown), 3), rollouts=work,
                       path=o.path, contacts=o.contacts, world=sight.source)
     shown = [best] + [s for s in rank if s is not best][:2]
     shown += [s for s in sorted(scored, key=lambda s: s.nominal.value, reverse=True)
@@ -485,7 +564,7 @@ def _plan(rank: list[_Scored], scored: list[_Scored], sight: Sight, bird: str, k
         robust_value=round(s.robust(q), 1), path=s.nominal.path if i < 3 else (),
         contacts=s.nominal.contacts if i < 3 else ()) for i, s in enumerate(shown))
     reason = (f"simulated: {best.cand.why}; predicted {o.pigs_killed}/{o.pigs_before} pigs, "
-              f"{o.score} points, wins in {wins}/{len(best.values)} worlds")
+              f"{o.score} points, wins in {wins}/{len(flown)} worlds")
     return ShotPlan.from_release(
         sight.sling, best.cand.release, target=best.cand.target,
         target_kind="tnt" if best.cand.kind == "tnt" else (
