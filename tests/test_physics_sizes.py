@@ -88,3 +88,15 @@ def test_the_chosen_one_bird_shot_wins_in_games_launching_five_per_cent_off():
         game = SimulatorBackend([path])
         game.perturbation = lambda _i, k=speed: sized(k * k)  # type: ignore[method-assign]
         assert game.play_release(plan.release, plan.tap_ms)["state"] == "WON", speed
+
+
+def test_a_shot_losing_at_the_nominal_size_is_not_chosen_over_nominal_winners():
+    # btc_04's windows (Science Birds) are broken into pieces 0.25–2.5° wide: a shot between
+    # two pieces can win at four other sizes and lose at the nominal one; with nominal
+    # winners about, such a bet is not taken
+    model = get_model("sciencebirds")
+    backend = SimulatorBackend([_level("btc_04_ceiling_pit.xml")], launch_model=model)
+    chooser = PhysicsChooser(model, ThinkConfig(safety_factor=100.0), seed=0)
+    plan = chooser.choose(analyse(backend.screenshot()), oracle_sight(backend.world))
+    assert plan.predicted is not None and plan.predicted.pigs_killed == 1
+    assert backend.play_release(plan.release, plan.tap_ms)["state"] == "WON"

@@ -16,7 +16,8 @@
 3. **Flight sizes.** The dominant unknown of a first shot is the flight's size, v²/g: a game
    launching a few per cent faster or with other gravity moves a winning window by degrees.
    Around each of the ``robust_top`` best regions (at most two per aim and per 2° region) the
-   shots :data:`SIZE_OFFSETS` away are flown too, then every shot near a region's head at the
+   shots :data:`SIZE_OFFSETS` away are flown too, then every shot near a region's head — only
+   the nominal winners, if there are any — at the
    flight sizes of :data:`~strategy.physics.rollout.SIZE_DESIGN` (v²/g × 1 ∓ ``robust_size``,
    then halfway), which fly in the nominal world itself (no world to build); each shot ranks
    by its value over the sizes (:func:`_size_key`: the nominal size weighs
@@ -332,6 +333,10 @@ class PhysicsChooser:
                        if any(s.cand.tap_ms == h.cand.tap_ms
                               and abs(s.angle - h.angle) <= SIZE_REACH_DEG for h in heads)),
                       key=lambda s: s.key, reverse=True)
+        if any(s.nominal.won for s in near):
+            # a shot losing at the nominal size, the likeliest game, bets on a window broken
+            # into pieces: only the nominal winners go on
+            near = [s for s in near if s.nominal.won]
         # at least the two extreme sizes for every shot kept
         near = near[:max(1, (run.budget - run.used - FINAL_TOP * self.config.robust_worlds) // 2)]
         for j in range(len(SIZE_DESIGN)):
