@@ -29,7 +29,10 @@ from strategy.physics.truth import level_now, oracle_sight
 from strategy.policy import make_policy
 from vision.pipeline import analyse
 
-SMALL = ThinkConfig(think_seconds=2.0, robust_worlds=2, robust_top=3, lookahead=False)
+# the wall-clock safety net off: a decision must not depend on the machine's load (a loaded
+# machine cut a decision short at the default 1.8 budgets)
+SMALL = ThinkConfig(think_seconds=2.0, robust_worlds=2, robust_top=3, lookahead=False,
+                    safety_factor=100.0)
 
 
 def _level(name: str):

@@ -48,7 +48,8 @@ def test_the_ground_truth_is_rebuilt_and_a_shot_simulated_there_wins(model: str)
     assert len(sight.level.pigs) == 1 and sight.sling == backend.sling_box()
     # 3 s: the demo's budget (at 2 s, 78 rollouts, btc_04's 0.3–1° windows under the 2014
     # model leave only shots that win in half the worlds)
-    plan = PhysicsChooser(get_model(model), ThinkConfig(think_seconds=3.0, lookahead=False)
+    plan = PhysicsChooser(get_model(model), ThinkConfig(think_seconds=3.0, lookahead=False,
+                                                        safety_factor=100.0)  # counted work
                           ).choose(scene, sight)
     assert backend.play_release(plan.release, plan.tap_ms)["state"] == "WON"
     after = SeenWorld(client)(analyse(client.do_screenshot()))

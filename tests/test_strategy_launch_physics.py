@@ -124,7 +124,8 @@ def test_a_tower_sling_level_falls_to_a_rebound_under_science_birds() -> None:
     scene, sight = analyse(backend.screenshot()), oracle_sight(backend.world)
     plan = PhysicsChooser(get_model("sciencebirds"),
                           ThinkConfig(think_seconds=2.0, robust_worlds=2, robust_top=3,
-                                      lookahead=False)).choose(scene, sight)
+                                      lookahead=False, safety_factor=100.0)  # counted work
+                          ).choose(scene, sight)
     assert plan.method == "rebound" and plan.launch_angle_deg < -25.0
     assert any("rebound search (sciencebirds)" in line for line in plan.log)
     assert SimulatorBackend([_level("btc_06")], launch_model="sciencebirds").play_release(
