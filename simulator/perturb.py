@@ -7,7 +7,7 @@ The real game never matches a model exactly. Two users of one definition:
   speed, gravity (the blocks' and the bird's flight), friction, restitution (bounciness),
   density and damage — drawn per level from the seed and never told to the client;
 * the strategy's robust choice: flights of another *size* (:func:`sized`: v²/g off by up to
-  ±8 %, the launch speed scaled and the world unchanged — what decides most one-bird levels,
+  ±10 %, the launch speed scaled and the world unchanged — what decides most one-bird levels,
   since a served ±5 % on launch speed and gravity makes v²/g up to ±15 % off), and K worlds
   (:func:`robust`) with launch speed ±2 %, friction, restitution and density ±15 % and the
   whole scene moved by up to ±2 px against the sling (what vision or a rebuilt level may be

@@ -122,8 +122,8 @@ class ThinkConfig:
     ``max_rollouts`` the count's bounds, ``lookahead`` the next-bird search on/off;
     ``robust_speed``, ``robust_physics``, ``robust_shift_px`` the perturbed worlds' ranges
     (launch speed, friction/restitution/density, scene shift in px), ``robust_size`` the flight
-    sizes' spread (v²/g ±); ``safety_factor`` the
-    wall-clock safety net in think budgets (no rollout started past it)."""
+    sizes' spread (v²/g ±); ``safety_factor`` the wall-clock safety net in think budgets (no
+    rollout started past it)."""
 
     think_seconds: float = 10.0
     think_workers: int = 1
@@ -195,13 +195,14 @@ class _Scored:
         """The nominal rank: the value, and the margin over score differences."""
         return self.nominal.value + MARGIN_WEIGHT * self.margin
 
-    def robust(self, q: float) -> float:
-        """The low quantile of its values in every world and flight size flown."""
-        return low_quantile(self.values + list(self.sizes.values()), q)
-
     @property
     def worlds(self) -> list[float]:
+        """Its values in every world and flight size flown (the nominal world first)."""
         return self.values + list(self.sizes.values())
+
+    def robust(self, q: float) -> float:
+        """The low quantile of :attr:`worlds`."""
+        return low_quantile(self.worlds, q)
 
 
 class PhysicsChooser:
@@ -325,9 +326,11 @@ class PhysicsChooser:
                           self.config.robust_top)
         if not heads:
             return []
-        sizes_budget = run.budget - run.used - FINAL_TOP * self.config.robust_worlds
+        def left() -> int:  # what the sizes may spend: the perturbed worlds' share kept
+            return run.budget - run.used - FINAL_TOP * self.config.robust_worlds
+
         run.fly([c for s in heads for c in nudged(model, sight.sling, s.cand, SIZE_OFFSETS)],
-                max(0, sizes_budget // (1 + len(SIZE_DESIGN))))
+                max(0, left() // (1 + len(SIZE_DESIGN))))
         _margins(run.scored)
         near = sorted((s for s in run.scored
                        if any(s.cand.tap_ms == h.cand.tap_ms
@@ -338,9 +341,9 @@ class PhysicsChooser:
             # into pieces: only the nominal winners go on
             near = [s for s in near if s.nominal.won]
         # at least the two extreme sizes for every shot kept
-        near = near[:max(1, (run.budget - run.used - FINAL_TOP * self.config.robust_worlds) // 2)]
+        near = near[:max(1, left() // 2)]
         for j in range(len(SIZE_DESIGN)):
-            if run.budget - run.used - FINAL_TOP * self.config.robust_worlds < len(near):
+            if left() < len(near):
                 break
             outs = run.job.fly_many([s.cand for s in near], SIZE_VARIANT + j, run.deadline,
                                     run.clock)
@@ -415,14 +418,18 @@ def refit(model: LaunchModel, trail: Sequence[tuple[float, float]], sling: Seque
     return replace(base, speed=model.speed * best)
 
 
-def _size_key(s: _Scored) -> float:
-    """A shot's value over the flight sizes it was flown at (the nominal one weighs
-    :data:`SIZE_NOMINAL_WEIGHT`, every other size the same share of the rest), plus its
-    margin."""
+def _over_sizes(s: _Scored, centre: float) -> float:
+    """A shot's mean value over the flight sizes it was flown at, ``centre`` its value at the
+    nominal size: that one weighs :data:`SIZE_NOMINAL_WEIGHT`, every other size the same
+    share of the rest."""
     w_other = (1.0 - SIZE_NOMINAL_WEIGHT) / len(SIZE_DESIGN)
-    total = SIZE_NOMINAL_WEIGHT * s.nominal.value + w_other * sum(s.sizes.values())
-    return (total / (SIZE_NOMINAL_WEIGHT + w_other * len(s.sizes))
-            + MARGIN_WEIGHT * SIZE_MARGIN_SHARE * s.margin)
+    return ((SIZE_NOMINAL_WEIGHT * centre + w_other * sum(s.sizes.values()))
+            / (SIZE_NOMINAL_WEIGHT + w_other * len(s.sizes)))
+
+
+def _size_key(s: _Scored) -> float:
+    """How a shot ranks in the flight-size pass: its value over the sizes, plus its margin."""
+    return _over_sizes(s, s.nominal.value) + MARGIN_WEIGHT * SIZE_MARGIN_SHARE * s.margin
 
 
 def _quantile(s: _Scored, q: float) -> float:
@@ -434,10 +441,7 @@ def _robust_key(s: _Scored, q: float) -> float:
     worlds' mean standing in for the nominal value), blended with the low quantile of all its
     values by :data:`QUANTILE_WEIGHT` (the quantile alone would prefer a sure miss to a shot
     that wins in some worlds), plus its margin."""
-    w_other = (1.0 - SIZE_NOMINAL_WEIGHT) / len(SIZE_DESIGN)
-    centre = sum(s.values) / len(s.values)
-    mean = ((SIZE_NOMINAL_WEIGHT * centre + w_other * sum(s.sizes.values()))
-            / (SIZE_NOMINAL_WEIGHT + w_other * len(s.sizes)))
+    mean = _over_sizes(s, sum(s.values) / len(s.values))
     return ((1.0 - QUANTILE_WEIGHT) * mean + QUANTILE_WEIGHT * s.robust(q)
             + MARGIN_WEIGHT * SIZE_MARGIN_SHARE * s.margin)
 
